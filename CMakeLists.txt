@@ -1,0 +1,82 @@
+# beamcast — beam casting implicit surfaces with interval arithmetic on Vulkan.
+# Layout: engine/ (library), shaders/ (GLSL fragments, embedded at build time and
+# compiled at run time by glslang), app/ (the `beamcast` command line),
+# viewer/ (GLFW front end), tests/ (one GoogleTest binary, run by CTest).
+cmake_minimum_required(VERSION 3.20)
+project(beamcast VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+# Warnings on; a switch over the op enum that misses a case is an error, so
+# adding an op to engine/expr/ops.def without handling it everywhere fails the build.
+# -Wno-missing-field-initializers: Vulkan structs are written `VkFooInfo ci{VK_STRUCTURE_TYPE_FOO}`,
+# which zero-initialises the other members on purpose.
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Werror=switch -Werror=return-type
+                    -Wno-missing-field-initializers)
+
+find_package(Vulkan REQUIRED)
+find_package(glslang REQUIRED CONFIG)
+find_package(glm REQUIRED CONFIG)
+# Debian 12's OpenImageIOConfig.cmake lists /usr/include/opencv4 as an include
+# directory, which only exists with libopencv-dev installed; find the library
+# directly instead of pulling in OpenCV's headers.
+find_path(OIIO_INCLUDE_DIR OpenImageIO/imageio.h REQUIRED)
+find_library(OIIO_LIBRARY OpenImageIO REQUIRED)
+find_library(OIIO_UTIL_LIBRARY OpenImageIO_Util REQUIRED)
+add_library(bc_oiio INTERFACE)
+target_include_directories(bc_oiio INTERFACE ${OIIO_INCLUDE_DIR})
+target_link_libraries(bc_oiio INTERFACE ${OIIO_LIBRARY} ${OIIO_UTIL_LIBRARY})
+find_package(tomlplusplus REQUIRED CONFIG)
+find_package(Threads REQUIRED)
+
+# --- shaders: every file under shaders/ is embedded as a string table --------
+file(GLOB_RECURSE BC_SHADER_FILES CONFIGURE_DEPENDS
+     ${CMAKE_SOURCE_DIR}/shaders/*.glsl ${CMAKE_SOURCE_DIR}/shaders/*.comp
+     ${CMAKE_SOURCE_DIR}/shaders/*.h)
+set(BC_EMBED_CPP ${CMAKE_BINARY_DIR}/generated/embedded_shaders.cpp)
+add_custom_command(
+  OUTPUT ${BC_EMBED_CPP}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${BC_EMBED_CPP} -DROOT=${CMAKE_SOURCE_DIR}/shaders
+          "-DFILES=${BC_SHADER_FILES}" -P ${CMAKE_SOURCE_DIR}/cmake/embed_shaders.cmake
+  DEPENDS ${BC_SHADER_FILES} ${CMAKE_SOURCE_DIR}/cmake/embed_shaders.cmake
+  COMMENT "Embedding shader sources" VERBATIM)
+
+# --- the engine library -------------------------------------------------------
+file(GLOB_RECURSE BC_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/engine/*.cpp)
+add_library(beamcast_engine STATIC ${BC_ENGINE_SOURCES} ${BC_EMBED_CPP})
+target_include_directories(beamcast_engine PUBLIC ${CMAKE_SOURCE_DIR}/engine ${CMAKE_SOURCE_DIR})
+target_link_libraries(beamcast_engine PUBLIC
+  Vulkan::Vulkan glm::glm bc_oiio tomlplusplus::tomlplusplus
+  glslang::glslang glslang::SPIRV glslang::glslang-default-resource-limits Threads::Threads)
+target_compile_definitions(beamcast_engine PUBLIC GLM_FORCE_RADIANS)
+# The CPU reference switches the rounding mode (fesetround): the compiler must
+# not constant-fold or reorder floating point across those switches.
+set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/cpu/interval.cpp
+  PROPERTIES COMPILE_OPTIONS "-frounding-math;-fno-fast-math")
+
+# --- the command line -----------------------------------------------------------
+file(GLOB BC_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/*.cpp)
+add_executable(beamcast ${BC_APP_SOURCES})
+target_link_libraries(beamcast PRIVATE beamcast_engine)
+
+# --- tests ----------------------------------------------------------------------
+option(BEAMCAST_TESTS "Build the test binary" ON)
+if(BEAMCAST_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB BC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
+  add_executable(beamcast_tests ${BC_TEST_SOURCES})
+  target_link_libraries(beamcast_tests PRIVATE beamcast_engine GTest::gtest GTest::gtest_main)
+  target_compile_definitions(beamcast_tests PRIVATE
+    BC_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BC_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  # Validation layers on for every device test; a message fails the test.
+  gtest_discover_tests(beamcast_tests
+    PROPERTIES ENVIRONMENT "BEAMCAST_VALIDATE=1" TIMEOUT 600
+    DISCOVERY_TIMEOUT 60)
+endif()

@@ -1,0 +1,24 @@
+# The two commands of the README:
+#   make run   set up, build, render the default scene offscreen (lavapipe)
+#   make test  set up, build, run the whole test suite (CTest)
+BUILD ?= build
+JOBS  ?= $(shell nproc)
+
+.PHONY: setup build run test clean
+setup:
+	@./scripts/setup.sh
+
+$(BUILD)/build.ninja: CMakeLists.txt
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo
+
+build: setup $(BUILD)/build.ninja
+	cmake --build $(BUILD) -j $(JOBS)
+
+run: build
+	./$(BUILD)/beamcast render -o out/default.png --exr out/default.exr --stats out/default.json
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j 1
+
+clean:
+	rm -rf $(BUILD)

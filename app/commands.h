@@ -1,0 +1,6 @@
+#pragma once
+namespace beamcast::app {
+int cmd_render(int argc, char** argv);
+int cmd_eval(int argc, char** argv);
+int cmd_devices(int argc, char** argv);
+}  // namespace beamcast::app

@@ -1,0 +1,41 @@
+// `beamcast`: the command line. Commands live in app/commands.cpp; this file
+// only turns typed errors into a message and an exit code.
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+
+#include "app/commands.h"
+#include "util/error.h"
+
+using namespace beamcast;
+
+static const char* kUsage =
+    "usage:\n"
+    "  beamcast render [SCENE] [-o out.png] [--exr out.exr] [--stats out.json]\n"
+    "                  [--width N] [--height N] [--bpp 1|4] [--method ray] [--expr F]\n"
+    "                  [--widen fast|exact] [--device NAME|INDEX] [--validate]\n"
+    "  beamcast eval --expr F --box x0,x1,y0,y1,z0,z1 [--cpu] [--device D] [--validate]\n"
+    "  beamcast devices\n";
+
+int main(int argc, char** argv) {
+  if (argc < 2 || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help")) {
+    std::fputs(kUsage, argc < 2 ? stderr : stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  std::string cmd = argv[1];
+  try {
+    if (cmd == "render") return app::cmd_render(argc, argv);
+    if (cmd == "eval") return app::cmd_eval(argc, argv);
+    if (cmd == "devices") return app::cmd_devices(argc, argv);
+    throw Error(ErrorKind::Usage, "unknown command '" + cmd + "'\n" + kUsage);
+  } catch (const ParseError& e) {
+    std::cerr << "beamcast: formula error: " << e.what() << "\n";
+    return e.exit_code();
+  } catch (const Error& e) {
+    std::cerr << "beamcast: " << e.what() << "\n";
+    return e.exit_code();
+  } catch (const std::exception& e) {
+    std::cerr << "beamcast: internal error: " << e.what() << "\n";
+    return static_cast<int>(ErrorKind::Internal);
+  }
+}

@@ -1,0 +1,131 @@
+#include "codegen/compiler.h"
+
+#include <glslang/Public/ResourceLimits.h>
+#include <glslang/Public/ShaderLang.h>
+#include <glslang/SPIRV/GlslangToSpv.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <cstring>
+#include <unistd.h>
+
+#include "util/error.h"
+
+namespace beamcast {
+namespace fs = std::filesystem;
+
+uint64_t fnv1a(const void* data, size_t n, uint64_t h) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
+std::string cache_dir() {
+  fs::path dir;
+  if (const char* d = std::getenv("BEAMCAST_CACHE_DIR"); d && *d) dir = d;
+  else if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) dir = fs::path(x) / "beamcast";
+  else if (const char* h = std::getenv("HOME"); h && *h) dir = fs::path(h) / ".cache" / "beamcast";
+  else return {};
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  return ec ? std::string() : dir.string();
+}
+
+namespace {
+
+// glslang's process-wide tables are built once (the first parse costs ~100 ms).
+void init_glslang() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    glslang::InitializeProcess();
+    std::atexit([] { glslang::FinalizeProcess(); });
+  });
+}
+
+std::string numbered_context(const std::string& src, const std::string& log) {
+  // glslang reports "ERROR: 0:LINE: ..."; show the lines around the first one.
+  size_t p = log.find("ERROR: 0:");
+  if (p == std::string::npos) return {};
+  int line = std::atoi(log.c_str() + p + 9);
+  std::istringstream in(src);
+  std::string l, out;
+  for (int i = 1; std::getline(in, l); ++i)
+    if (i >= line - 3 && i <= line + 2) out += std::to_string(i) + (i == line ? " > " : " | ") + l + "\n";
+  return out;
+}
+
+}  // namespace
+
+CompileResult compile_compute(const std::string& glsl, const std::string& name) {
+  auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  };
+  CompileResult r;
+  // Key: the source and the compiler version, so a glslang upgrade recompiles.
+  std::string version = std::to_string(glslang::GetVersion().major) + "." +
+                        std::to_string(glslang::GetVersion().minor) + "." +
+                        std::to_string(glslang::GetVersion().patch);
+  uint64_t key = fnv1a(glsl.data(), glsl.size(), fnv1a(version.data(), version.size()));
+  std::string dir = cache_dir();
+  fs::path cached;
+  if (!dir.empty()) {
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(key));
+    cached = fs::path(dir) / "spirv" / (std::string(hex) + ".spv");
+    std::ifstream in(cached, std::ios::binary);
+    if (in) {
+      std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
+      if (!bytes.empty() && bytes.size() % 4 == 0) {
+        r.spirv.resize(bytes.size() / 4);
+        std::memcpy(r.spirv.data(), bytes.data(), bytes.size());
+        if (r.spirv[0] == 0x07230203u) {  // the SPIR-V magic number
+          r.from_cache = true;
+          r.ms = elapsed();
+          return r;
+        }
+        r.spirv.clear();
+      }
+    }
+  }
+
+  init_glslang();
+  glslang::TShader shader(EShLangCompute);
+  const char* src = glsl.c_str();
+  const char* names[] = {name.c_str()};
+  shader.setStringsWithLengthsAndNames(&src, nullptr, names, 1);
+  shader.setEnvInput(glslang::EShSourceGlsl, EShLangCompute, glslang::EShClientVulkan, 100);
+  shader.setEnvClient(glslang::EShClientVulkan, glslang::EShTargetVulkan_1_2);
+  shader.setEnvTarget(glslang::EShTargetSpv, glslang::EShTargetSpv_1_5);
+  auto messages = static_cast<EShMessages>(EShMsgSpvRules | EShMsgVulkanRules);
+  if (!shader.parse(GetDefaultResources(), 450, false, messages))
+    throw Error(ErrorKind::Compile, "GLSL compile of " + name + " failed:\n" + shader.getInfoLog() +
+                                        numbered_context(glsl, shader.getInfoLog()));
+  glslang::TProgram program;
+  program.addShader(&shader);
+  if (!program.link(messages))
+    throw Error(ErrorKind::Compile, "GLSL link of " + name + " failed:\n" + std::string(program.getInfoLog()));
+  glslang::SpvOptions opt;
+  opt.disableOptimizer = true;  // spirv-opt costs 50-120 ms and gains nothing on lavapipe (DESIGN.md §6)
+  glslang::GlslangToSpv(*program.getIntermediate(EShLangCompute), r.spirv, &opt);
+
+  if (!cached.empty()) {
+    std::error_code ec;
+    fs::create_directories(cached.parent_path(), ec);
+    fs::path tmp = cached;
+    tmp += ".tmp" + std::to_string(::getpid());
+    {
+      std::ofstream out(tmp, std::ios::binary);
+      out.write(reinterpret_cast<const char*>(r.spirv.data()), static_cast<std::streamsize>(r.spirv.size() * 4));
+    }
+    fs::rename(tmp, cached, ec);  // atomic: concurrent runs never see half a file
+  }
+  r.ms = elapsed();
+  return r;
+}
+
+}  // namespace beamcast

@@ -1,0 +1,35 @@
+// Code generation: Expr → GLSL. Emits the three evaluators of a formula
+//   vec2  bc_f_interval(vec2 X, vec2 Y, vec2 Z)   enclosure over a box
+//   float bc_f_point(vec3 p)                      value at a point
+//   vec4  bc_f_gradient(vec3 p)                   (value, dF/dx, dF/dy, dF/dz)
+// and assembles a compute shader from fragments: the version and defines, the
+// shared header (shaders/common/types.h), the op library sections the formula
+// uses (shaders/lib/*.glsl), the generated evaluators, and the pass's main.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "expr/expr.h"
+
+namespace beamcast {
+
+enum class Evaluator { Interval, Point, Gradient };
+
+struct ShaderOptions {
+  bool widen_exact = false;  // BC_WIDEN_EXACT: exact next-float widening, else the cheaper one
+  std::vector<std::pair<std::string, std::string>> defines;
+};
+
+// The generated body of one evaluator (a GLSL function definition).
+std::string generate_evaluator(const Expr& e, Evaluator which);
+
+// A complete compute shader: `pass` is a path under shaders/ (e.g.
+// "ray/ray.comp"); `evaluators` lists which evaluators (and library files)
+// the pass calls.
+std::string assemble_shader(const Expr& e, const std::string& pass, const std::vector<Evaluator>& evaluators,
+                            const ShaderOptions& opts);
+
+// The library sections that `ops` need, in file order (exposed for tests).
+std::string library_sections(const std::string& lib_text, const std::vector<std::string>& ops);
+
+}  // namespace beamcast

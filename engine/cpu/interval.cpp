@@ -1,0 +1,311 @@
+// CPU reference interval arithmetic (double, directed rounding). Built with
+// -frounding-math so the compiler keeps every operation where it is written.
+#include "cpu/interval.h"
+
+#include <cfenv>
+#include <cmath>
+#include <vector>
+
+namespace beamcast {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kPi = 3.14159265358979323846;
+
+// RAII: set the rounding mode, restore round-to-nearest on exit.
+struct Rounding {
+  explicit Rounding(int mode) { std::fesetround(mode); }
+  ~Rounding() { std::fesetround(FE_TONEAREST); }
+};
+
+// Widen a libm result by 2 ulps outward (glibc is within 1 ulp in round-to-nearest).
+double down2(double v) { return std::nextafter(std::nextafter(v, -kInf), -kInf); }
+double up2(double v) { return std::nextafter(std::nextafter(v, kInf), kInf); }
+
+// 0 * inf is 0 for interval end points: the interval [0,1]*[1,inf] is [0,inf].
+double prod(double a, double b) {
+  double p = a * b;
+  return std::isnan(p) ? 0.0 : p;
+}
+
+Interval add(Interval a, Interval b) {
+  Interval r;
+  { Rounding g(FE_DOWNWARD); r.lo = a.lo + b.lo; }
+  { Rounding g(FE_UPWARD); r.hi = a.hi + b.hi; }
+  return r;
+}
+Interval sub(Interval a, Interval b) {
+  Interval r;
+  { Rounding g(FE_DOWNWARD); r.lo = a.lo - b.hi; }
+  { Rounding g(FE_UPWARD); r.hi = a.hi - b.lo; }
+  return r;
+}
+Interval mul(Interval a, Interval b) {
+  Interval r;
+  {
+    Rounding g(FE_DOWNWARD);
+    r.lo = std::fmin(std::fmin(prod(a.lo, b.lo), prod(a.lo, b.hi)),
+                     std::fmin(prod(a.hi, b.lo), prod(a.hi, b.hi)));
+  }
+  {
+    Rounding g(FE_UPWARD);
+    r.hi = std::fmax(std::fmax(prod(a.lo, b.lo), prod(a.lo, b.hi)),
+                     std::fmax(prod(a.hi, b.lo), prod(a.hi, b.hi)));
+  }
+  return r;
+}
+Interval div(Interval a, Interval b) {
+  if (b.lo == 0.0 && b.hi == 0.0) return Interval::empty();
+  if (b.lo > 0.0 || b.hi < 0.0) {  // 0 not in b: the four quotients
+    Interval r;
+    {
+      Rounding g(FE_DOWNWARD);
+      r.lo = std::fmin(std::fmin(a.lo / b.lo, a.lo / b.hi), std::fmin(a.hi / b.lo, a.hi / b.hi));
+    }
+    {
+      Rounding g(FE_UPWARD);
+      r.hi = std::fmax(std::fmax(a.lo / b.lo, a.lo / b.hi), std::fmax(a.hi / b.lo, a.hi / b.hi));
+    }
+    return r;
+  }
+  // b touches 0 at one end: 1/b is [1/b.hi, +inf] or [-inf, 1/b.lo].
+  if (b.lo == 0.0) {
+    Interval rb{0, kInf};
+    { Rounding g(FE_DOWNWARD); rb.lo = 1.0 / b.hi; }
+    return mul(a, rb);
+  }
+  if (b.hi == 0.0) {
+    Interval rb{-kInf, 0};
+    { Rounding g(FE_UPWARD); rb.hi = 1.0 / b.lo; }
+    return mul(a, rb);
+  }
+  return {-kInf, kInf};  // 0 strictly inside b
+}
+
+// Integer power of a non-negative end point, rounded in the current direction.
+double pown_nonneg(double v, int n) {
+  double r = 1.0;
+  for (int i = 0; i < n; ++i) r *= v;
+  return r;
+}
+Interval powi(Interval a, int n) {
+  if (n == 0) return {1.0, 1.0};
+  if (n < 0) return div({1.0, 1.0}, powi(a, -n));
+  if (n % 2 == 0) {
+    double m = std::fmin(std::fabs(a.lo), std::fabs(a.hi));
+    double M = std::fmax(std::fabs(a.lo), std::fabs(a.hi));
+    if (a.lo <= 0.0 && a.hi >= 0.0) m = 0.0;
+    Interval r;
+    { Rounding g(FE_DOWNWARD); r.lo = pown_nonneg(m, n); }
+    { Rounding g(FE_UPWARD); r.hi = pown_nonneg(M, n); }
+    return r;
+  }
+  // Odd: monotone; (-v)^n = -(v^n), so round |v|^n the other way for negative ends.
+  auto odd_pow = [n](double v, bool up) {
+    if (v >= 0.0) {
+      Rounding g(up ? FE_UPWARD : FE_DOWNWARD);
+      return pown_nonneg(v, n);
+    }
+    Rounding g(up ? FE_DOWNWARD : FE_UPWARD);
+    return -pown_nonneg(-v, n);
+  };
+  return {odd_pow(a.lo, false), odd_pow(a.hi, true)};
+}
+
+Interval sqrt_iv(Interval a) {
+  if (a.hi < 0.0) return Interval::empty();
+  Interval r;
+  { Rounding g(FE_DOWNWARD); r.lo = std::sqrt(std::fmax(a.lo, 0.0)); }
+  { Rounding g(FE_UPWARD); r.hi = std::sqrt(a.hi); }
+  return r;
+}
+Interval exp_iv(Interval a) {
+  return {std::fmax(0.0, down2(std::exp(a.lo))), up2(std::exp(a.hi))};
+}
+Interval log_iv(Interval a) {
+  if (a.hi <= 0.0) return Interval::empty();
+  double lo = a.lo <= 0.0 ? -kInf : down2(std::log(a.lo));
+  return {lo, up2(std::log(a.hi))};
+}
+// Does [lo, hi] contain offset + k*period for some integer k? Errs towards yes.
+bool contains_mod(double lo, double hi, double offset, double period) {
+  double k = std::ceil((lo - offset) / period - 1e-9);
+  return offset + k * period <= hi + 1e-9 * (1.0 + std::fabs(hi));
+}
+Interval sin_iv(Interval a) {
+  if (!(a.hi - a.lo < 2.0 * kPi)) return {-1.0, 1.0};
+  double s0 = std::sin(a.lo), s1 = std::sin(a.hi);
+  Interval r{down2(std::fmin(s0, s1)), up2(std::fmax(s0, s1))};
+  if (contains_mod(a.lo, a.hi, 0.5 * kPi, 2.0 * kPi)) r.hi = 1.0;
+  if (contains_mod(a.lo, a.hi, -0.5 * kPi, 2.0 * kPi)) r.lo = -1.0;
+  return {std::fmax(r.lo, -1.0), std::fmin(r.hi, 1.0)};
+}
+Interval cos_iv(Interval a) {
+  if (!(a.hi - a.lo < 2.0 * kPi)) return {-1.0, 1.0};
+  double c0 = std::cos(a.lo), c1 = std::cos(a.hi);
+  Interval r{down2(std::fmin(c0, c1)), up2(std::fmax(c0, c1))};
+  if (contains_mod(a.lo, a.hi, 0.0, 2.0 * kPi)) r.hi = 1.0;
+  if (contains_mod(a.lo, a.hi, kPi, 2.0 * kPi)) r.lo = -1.0;
+  return {std::fmax(r.lo, -1.0), std::fmin(r.hi, 1.0)};
+}
+Interval tan_iv(Interval a) {
+  if (!(a.hi - a.lo < kPi) || contains_mod(a.lo, a.hi, 0.5 * kPi, kPi)) return {-kInf, kInf};
+  return {down2(std::tan(a.lo)), up2(std::tan(a.hi))};
+}
+Interval atan_iv(Interval a) { return {down2(std::atan(a.lo)), up2(std::atan(a.hi))}; }
+Interval abs_iv(Interval a) {
+  if (a.lo >= 0.0) return a;
+  if (a.hi <= 0.0) return {-a.hi, -a.lo};
+  return {0.0, std::fmax(-a.lo, a.hi)};
+}
+// x^y for real y: exp(y * log(x)), defined for x > 0 only (DESIGN.md §2).
+Interval pow_iv(Interval a, Interval b) {
+  Interval l = log_iv(a);
+  if (l.is_empty()) return l;
+  return exp_iv(mul(b, l));
+}
+
+}  // namespace
+
+namespace iv {
+Interval apply(Op op, Interval a, Interval b, int n) {
+  switch (op) {
+    case Op::Const:
+    case Op::VarX:
+    case Op::VarY:
+    case Op::VarZ: return a;
+    case Op::Neg: return {-a.hi, -a.lo};
+    case Op::Add: return add(a, b);
+    case Op::Sub: return sub(a, b);
+    case Op::Mul: return mul(a, b);
+    case Op::Div: return div(a, b);
+    case Op::PowI: return powi(a, n);
+    case Op::Pow: return pow_iv(a, b);
+    case Op::Sqrt: return sqrt_iv(a);
+    case Op::Exp: return exp_iv(a);
+    case Op::Log: return log_iv(a);
+    case Op::Sin: return sin_iv(a);
+    case Op::Cos: return cos_iv(a);
+    case Op::Tan: return tan_iv(a);
+    case Op::Atan: return atan_iv(a);
+    case Op::Abs: return abs_iv(a);
+    case Op::Min: return {std::fmin(a.lo, b.lo), std::fmin(a.hi, b.hi)};
+    case Op::Max: return {std::fmax(a.lo, b.lo), std::fmax(a.hi, b.hi)};
+  }
+  return Interval::empty();
+}
+}  // namespace iv
+
+Interval eval_interval(const Expr& e, Interval x, Interval y, Interval z) {
+  std::vector<Interval> v(e.nodes.size());
+  for (size_t i = 0; i < e.nodes.size(); ++i) {
+    const Node& nd = e.nodes[i];
+    Interval a = nd.a >= 0 ? v[nd.a] : Interval{};
+    Interval b = nd.b >= 0 ? v[nd.b] : Interval{};
+    switch (nd.op) {
+      case Op::Const: v[i] = {nd.lo, nd.hi}; break;
+      case Op::VarX: v[i] = x; break;
+      case Op::VarY: v[i] = y; break;
+      case Op::VarZ: v[i] = z; break;
+      default: v[i] = iv::apply(nd.op, a, b, nd.n); break;
+    }
+    // An empty subexpression makes F undefined on the whole box.
+    if (v[i].is_empty()) return Interval::empty();
+  }
+  return v[e.root];
+}
+
+double eval_point(const Expr& e, double x, double y, double z) {
+  std::vector<double> v(e.nodes.size());
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (size_t i = 0; i < e.nodes.size(); ++i) {
+    const Node& nd = e.nodes[i];
+    double a = nd.a >= 0 ? v[nd.a] : 0.0, b = nd.b >= 0 ? v[nd.b] : 0.0;
+    double r = 0.0;
+    switch (nd.op) {
+      case Op::Const: r = 0.5 * (nd.lo + nd.hi); break;
+      case Op::VarX: r = x; break;
+      case Op::VarY: r = y; break;
+      case Op::VarZ: r = z; break;
+      case Op::Neg: r = -a; break;
+      case Op::Add: r = a + b; break;
+      case Op::Sub: r = a - b; break;
+      case Op::Mul: r = a * b; break;
+      case Op::Div: r = b == 0.0 ? nan : a / b; break;
+      case Op::PowI: r = std::pow(a, nd.n); break;
+      case Op::Pow: r = a > 0.0 ? std::pow(a, b) : nan; break;
+      case Op::Sqrt: r = a >= 0.0 ? std::sqrt(a) : nan; break;
+      case Op::Exp: r = std::exp(a); break;
+      case Op::Log: r = a > 0.0 ? std::log(a) : nan; break;
+      case Op::Sin: r = std::sin(a); break;
+      case Op::Cos: r = std::cos(a); break;
+      case Op::Tan: r = std::tan(a); break;
+      case Op::Atan: r = std::atan(a); break;
+      case Op::Abs: r = std::fabs(a); break;
+      case Op::Min: r = std::fmin(a, b); break;
+      case Op::Max: r = std::fmax(a, b); break;
+    }
+    v[i] = r;
+  }
+  return v[e.root];
+}
+
+Gradient eval_gradient(const Expr& e, double x, double y, double z) {
+  struct D { double v, dx, dy, dz; };
+  std::vector<D> v(e.nodes.size());
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto scale = [](const D& a, double v0, double s) { return D{v0, a.dx * s, a.dy * s, a.dz * s}; };
+  for (size_t i = 0; i < e.nodes.size(); ++i) {
+    const Node& nd = e.nodes[i];
+    D a = nd.a >= 0 ? v[nd.a] : D{}, b = nd.b >= 0 ? v[nd.b] : D{};
+    D r{};
+    switch (nd.op) {
+      case Op::Const: r = {0.5 * (nd.lo + nd.hi), 0, 0, 0}; break;
+      case Op::VarX: r = {x, 1, 0, 0}; break;
+      case Op::VarY: r = {y, 0, 1, 0}; break;
+      case Op::VarZ: r = {z, 0, 0, 1}; break;
+      case Op::Neg: r = scale(a, -a.v, -1.0); break;
+      case Op::Add: r = {a.v + b.v, a.dx + b.dx, a.dy + b.dy, a.dz + b.dz}; break;
+      case Op::Sub: r = {a.v - b.v, a.dx - b.dx, a.dy - b.dy, a.dz - b.dz}; break;
+      case Op::Mul:
+        r = {a.v * b.v, a.dx * b.v + a.v * b.dx, a.dy * b.v + a.v * b.dy, a.dz * b.v + a.v * b.dz};
+        break;
+      case Op::Div: {
+        double q = b.v == 0.0 ? nan : a.v / b.v;
+        r = {q, (a.dx - q * b.dx) / b.v, (a.dy - q * b.dy) / b.v, (a.dz - q * b.dz) / b.v};
+        break;
+      }
+      case Op::PowI: r = scale(a, std::pow(a.v, nd.n), nd.n * std::pow(a.v, nd.n - 1)); break;
+      case Op::Pow: {
+        double p = a.v > 0.0 ? std::pow(a.v, b.v) : nan, l = a.v > 0.0 ? std::log(a.v) : nan;
+        // d(a^b) = a^b (b' log a + b a'/a)
+        r = {p, p * (b.dx * l + b.v * a.dx / a.v), p * (b.dy * l + b.v * a.dy / a.v),
+             p * (b.dz * l + b.v * a.dz / a.v)};
+        break;
+      }
+      case Op::Sqrt: {
+        double s = a.v >= 0.0 ? std::sqrt(a.v) : nan;
+        r = scale(a, s, 0.5 / s);
+        break;
+      }
+      case Op::Exp: r = scale(a, std::exp(a.v), std::exp(a.v)); break;
+      case Op::Log: r = scale(a, a.v > 0.0 ? std::log(a.v) : nan, 1.0 / a.v); break;
+      case Op::Sin: r = scale(a, std::sin(a.v), std::cos(a.v)); break;
+      case Op::Cos: r = scale(a, std::cos(a.v), -std::sin(a.v)); break;
+      case Op::Tan: {
+        double t = std::tan(a.v);
+        r = scale(a, t, 1.0 + t * t);
+        break;
+      }
+      case Op::Atan: r = scale(a, std::atan(a.v), 1.0 / (1.0 + a.v * a.v)); break;
+      case Op::Abs: r = scale(a, std::fabs(a.v), a.v < 0.0 ? -1.0 : 1.0); break;
+      case Op::Min: r = a.v <= b.v ? a : b; break;
+      case Op::Max: r = a.v >= b.v ? a : b; break;
+    }
+    v[i] = r;
+  }
+  const D& g = v[e.root];
+  return {g.v, g.dx, g.dy, g.dz};
+}
+
+}  // namespace beamcast

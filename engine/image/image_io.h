@@ -1,0 +1,32 @@
+// Writes a rendered frame: an 8-bit sRGB colour image (PNG or any format
+// OpenImageIO writes, chosen by the file extension) and the per-pixel float32
+// OpenEXR of DESIGN.md §2 with channels R G B A Z N.X N.Y N.Z.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace beamcast {
+
+// One frame on the host, row-major, row 0 at the top of the image.
+struct Frame {
+  int width = 0, height = 0;
+  std::vector<float> rgba;    // 4 per pixel: linear colour composited over the
+                              // background, and coverage A in [0,1]
+  std::vector<float> depth;   // 1 per pixel: Euclidean distance eye→hit, +inf on a miss
+  std::vector<float> normal;  // 3 per pixel: unit world normal, 0 on a miss
+};
+
+// Linear → sRGB transfer (IEC 61966-2-1), for the 8-bit image.
+float linear_to_srgb(float v);
+
+// Writes the colour image (RGB, 8-bit, sRGB-encoded; alpha dropped: the colour
+// is already composited). Throws Error(ErrorKind::Io) naming the path.
+void write_color_image(const Frame& f, const std::string& path);
+
+// Writes the float32 EXR with channels R G B A Z N.X N.Y N.Z (linear).
+void write_exr(const Frame& f, const std::string& path);
+
+// Reads an EXR written by write_exr back (for tests and tools).
+Frame read_exr(const std::string& path);
+
+}  // namespace beamcast

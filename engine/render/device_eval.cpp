@@ -1,0 +1,85 @@
+#include "render/device_eval.h"
+
+#include <chrono>
+#include <cstring>
+
+#include "codegen/compiler.h"
+#include "render/gpu_types.h"
+
+namespace beamcast {
+
+DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluator which, const ShaderOptions& opts)
+    : ctx_(ctx), which_(which) {
+  auto t0 = std::chrono::steady_clock::now();
+  ShaderOptions o = opts;
+  o.defines.emplace_back("BC_EVAL_MODE", std::to_string(static_cast<int>(which)));
+  std::string src = assemble_shader(e, "eval/eval.comp", {which}, o);
+  CompileResult spv = compile_compute(src, "eval.comp");
+  kernel_ = std::make_unique<vk::Kernel>(
+      ctx, spv.spirv,
+      std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                    VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+      "eval");
+  params_ = std::make_unique<vk::Buffer>(ctx, sizeof(gpu::EvalParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+  compile_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+DeviceEvaluator::~DeviceEvaluator() = default;
+
+void DeviceEvaluator::run(const std::vector<glm::vec4>& in, uint32_t count, std::vector<glm::vec4>& out) {
+  out.assign(count, glm::vec4(0.0f));
+  if (count == 0) return;
+  VkDeviceSize in_bytes = in.size() * sizeof(glm::vec4), out_bytes = count * sizeof(glm::vec4);
+  bool rebind = false;
+  if (!in_ || in_->size() < in_bytes) {
+    in_ = std::make_unique<vk::Buffer>(ctx_, in_bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    rebind = true;
+  }
+  if (!out_ || out_->size() < out_bytes) {
+    out_ = std::make_unique<vk::Buffer>(ctx_, out_bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    rebind = true;
+  }
+  if (rebind) kernel_->bind({params_.get(), in_.get(), out_.get()});
+  params_->as<gpu::EvalParams>()->count = glm::uvec4(count, 0, 0, 0);
+  std::memcpy(in_->data(), in.data(), in_bytes);
+  vk::Recorder rec(ctx_);
+  rec.dispatch(*kernel_, {count, 1, 1});
+  rec.submit_and_wait();
+  last_device_ms_ = rec.total_device_ms();
+  std::memcpy(out.data(), out_->data(), out_bytes);
+}
+
+std::vector<glm::vec2> DeviceEvaluator::intervals(const std::vector<Box>& boxes) {
+  if (which_ != Evaluator::Interval) throw Error(ErrorKind::Internal, "not an interval evaluator");
+  std::vector<glm::vec4> in;
+  in.reserve(2 * boxes.size());
+  for (const Box& b : boxes) {
+    in.emplace_back(b.lo, 0.0f);
+    in.emplace_back(b.hi, 0.0f);
+  }
+  std::vector<glm::vec4> out;
+  run(in, static_cast<uint32_t>(boxes.size()), out);
+  std::vector<glm::vec2> r(out.size());
+  for (size_t i = 0; i < out.size(); ++i) r[i] = {out[i].x, out[i].y};
+  return r;
+}
+
+std::vector<float> DeviceEvaluator::points(const std::vector<glm::vec3>& pts) {
+  if (which_ != Evaluator::Point) throw Error(ErrorKind::Internal, "not a point evaluator");
+  std::vector<glm::vec4> in(pts.size()), out;
+  for (size_t i = 0; i < pts.size(); ++i) in[i] = glm::vec4(pts[i], 0.0f);
+  run(in, static_cast<uint32_t>(pts.size()), out);
+  std::vector<float> r(out.size());
+  for (size_t i = 0; i < out.size(); ++i) r[i] = out[i].x;
+  return r;
+}
+
+std::vector<glm::vec4> DeviceEvaluator::gradients(const std::vector<glm::vec3>& pts) {
+  if (which_ != Evaluator::Gradient) throw Error(ErrorKind::Internal, "not a gradient evaluator");
+  std::vector<glm::vec4> in(pts.size()), out;
+  for (size_t i = 0; i < pts.size(); ++i) in[i] = glm::vec4(pts[i], 0.0f);
+  run(in, static_cast<uint32_t>(pts.size()), out);
+  return out;
+}
+
+}  // namespace beamcast

@@ -1,0 +1,41 @@
+// Runs one evaluator of a formula on the device over many inputs: the
+// enclosure of F over boxes, or F / grad F at points. Used by `beamcast eval`
+// and by the soundness property tests (shaders/eval/eval.comp).
+#pragma once
+#include <array>
+#include <memory>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "codegen/glsl.h"
+#include "vk/compute.h"
+
+namespace beamcast {
+
+struct Box {
+  glm::vec3 lo, hi;
+};
+
+class DeviceEvaluator {
+ public:
+  DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluator which, const ShaderOptions& opts = {});
+  ~DeviceEvaluator();
+  // Interval mode: (lo, hi) per box; an empty enclosure is (+inf, -inf).
+  std::vector<glm::vec2> intervals(const std::vector<Box>& boxes);
+  // Point mode: F(p); gradient mode: (F, dF/dx, dF/dy, dF/dz).
+  std::vector<float> points(const std::vector<glm::vec3>& pts);
+  std::vector<glm::vec4> gradients(const std::vector<glm::vec3>& pts);
+  double compile_ms() const { return compile_ms_; }
+  double last_device_ms() const { return last_device_ms_; }
+
+ private:
+  void run(const std::vector<glm::vec4>& in, uint32_t count, std::vector<glm::vec4>& out);
+  const vk::Context& ctx_;
+  Evaluator which_;
+  double compile_ms_ = 0.0, last_device_ms_ = 0.0;
+  std::unique_ptr<vk::Kernel> kernel_;
+  std::unique_ptr<vk::Buffer> params_, in_, out_;
+};
+
+}  // namespace beamcast

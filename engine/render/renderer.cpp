@@ -1,0 +1,156 @@
+// Host side of the per-pixel methods: fills the frame parameters from the
+// camera (render/camera.h), dispatches the pass over the image, reads the
+// pixels and counters back into a Frame and RenderStats.
+#include "render/renderer.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "codegen/compiler.h"
+#include "codegen/glsl.h"
+#include "render/camera.h"
+#include "render/gpu_types.h"
+
+namespace beamcast {
+
+Method method_by_name(const std::string& name) {
+  if (name == "ray") return Method::Ray;
+  throw Error(ErrorKind::Usage, "unknown method '" + name + "' (known: ray)");
+}
+const char* method_name(Method m) {
+  switch (m) {
+    case Method::Ray: return "ray";
+  }
+  return "?";
+}
+
+Renderer::Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptions& opts)
+    : ctx_(ctx), opts_(opts), expr_(parse(scene.formula, scene.params)), bounds_(scene.bounds) {
+  auto t0 = std::chrono::steady_clock::now();
+  ShaderOptions so;
+  so.widen_exact = opts.widen_exact;
+  std::string src = assemble_shader(expr_, "ray/ray.comp",
+                                    {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, so);
+  CompileResult spv = compile_compute(src, "ray.comp");
+  from_cache_ = spv.from_cache;
+  kernel_ = std::make_unique<vk::Kernel>(
+      ctx, spv.spirv,
+      std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                    VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+      method_name(opts.method));
+  params_ = std::make_unique<vk::Buffer>(ctx, sizeof(gpu::FrameParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+  counters_ = std::make_unique<vk::Buffer>(ctx, gpu::kCounterCount * sizeof(uint32_t),
+                                           VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  compile_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+Renderer::~Renderer() = default;
+
+RenderResult Renderer::render(const Scene& scene) {
+  validate_scene(scene);
+  auto t0 = std::chrono::steady_clock::now();
+  const int W = scene.image.width, H = scene.image.height;
+  VkDeviceSize bytes = static_cast<VkDeviceSize>(W) * H * sizeof(gpu::Pixel);
+  if (bytes > ctx_.limits().maxStorageBufferRange)
+    throw Error(ErrorKind::Usage, "image " + std::to_string(W) + "x" + std::to_string(H) +
+                                      " needs a " + std::to_string(bytes >> 20) +
+                                      " MiB buffer, more than this device's storage buffer limit");
+  if (!pixels_ || pixels_->size() != bytes) {
+    pixels_ = std::make_unique<vk::Buffer>(ctx_, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    kernel_->bind({params_.get(), pixels_.get(), counters_.get()});
+  }
+
+  CameraFrame cam = make_camera(scene);
+  auto v4 = [](const glm::dvec3& v, double w) { return gpu::vec4(glm::vec3(v), static_cast<float>(w)); };
+  auto a3 = [](const std::array<double, 3>& a) { return glm::dvec3(a[0], a[1], a[2]); };
+  gpu::FrameParams& fp = *params_->as<gpu::FrameParams>();
+  fp.eye = v4(cam.eye, cam.ortho ? 1.0 : 0.0);
+  fp.forward = v4(cam.f, cam.k);
+  fp.right = v4(cam.r, cam.aspect);
+  fp.up = v4(cam.u, cam.near);
+  fp.box_lo = gpu::vec4(static_cast<float>(bounds_[0]), static_cast<float>(bounds_[2]),
+                        static_cast<float>(bounds_[4]), 0.0f);
+  fp.box_hi = gpu::vec4(static_cast<float>(bounds_[1]), static_cast<float>(bounds_[3]),
+                        static_cast<float>(bounds_[5]), 0.0f);
+  fp.color = v4(a3(scene.shading.color), 1.0);
+  fp.background = v4(a3(scene.shading.background), 1.0);
+  fp.light = v4(glm::normalize(a3(scene.shading.light)), 0.0);
+  uint32_t side = scene.image.beams_per_pixel == 4 ? 2u : 1u;
+  fp.size = glm::uvec4(W, H, side, 24);
+  fp.tol = gpu::vec4(static_cast<float>(opts_.depth_tol), static_cast<float>(opts_.budget), 0.0f, 0.0f);
+
+  vk::Recorder rec(ctx_);
+  rec.fill(*counters_, 0);
+  rec.dispatch(*kernel_, {static_cast<uint32_t>(W), static_cast<uint32_t>(H), 1});
+  RenderResult r;
+  r.stats.passes = rec.submit_and_wait();
+  r.stats.device_ms = rec.total_device_ms();
+
+  Frame& f = r.frame;
+  f.width = W;
+  f.height = H;
+  size_t n = static_cast<size_t>(W) * H;
+  f.rgba.resize(4 * n);
+  f.depth.resize(n);
+  f.normal.resize(3 * n);
+  const gpu::Pixel* px = pixels_->as<gpu::Pixel>();
+  for (size_t i = 0; i < n; ++i) {
+    std::memcpy(&f.rgba[4 * i], &px[i].rgba, 16);
+    f.depth[i] = px[i].zn.x;
+    f.normal[3 * i + 0] = px[i].zn.y;
+    f.normal[3 * i + 1] = px[i].zn.z;
+    f.normal[3 * i + 2] = px[i].zn.w;
+  }
+  const uint32_t* c = counters_->as<uint32_t>();
+  RenderStats& s = r.stats;
+  s.method = method_name(opts_.method);
+  s.device = ctx_.info().name;
+  s.driver = ctx_.info().driver;
+  s.width = W;
+  s.height = H;
+  s.beams_per_pixel = scene.image.beams_per_pixel;
+  s.interval_evals = c[gpu::kCounterIntervalEvals];
+  s.point_evals = c[gpu::kCounterPointEvals];
+  s.undecided = c[gpu::kCounterUndecided];
+  s.singular = c[gpu::kCounterSingular];
+  s.compile_ms = compile_ms_;
+  s.spirv_from_cache = from_cache_;
+  s.beams_per_level = {static_cast<uint64_t>(n) * side * side};
+  s.device_memory_bytes = pixels_->size() + params_->size() + counters_->size();
+  s.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+static std::string json_str(const std::string& s) {
+  std::string o = "\"";
+  for (char ch : s) {
+    if (ch == '"' || ch == '\\') o += '\\';
+    if (static_cast<unsigned char>(ch) < 0x20) continue;
+    o += ch;
+  }
+  return o + "\"";
+}
+
+std::string to_json(const RenderStats& s) {
+  std::ostringstream os;
+  os.precision(6);
+  os << "{\n  \"method\": " << json_str(s.method) << ",\n  \"device\": " << json_str(s.device)
+     << ",\n  \"driver\": " << json_str(s.driver) << ",\n  \"width\": " << s.width << ",\n  \"height\": " << s.height
+     << ",\n  \"beams_per_pixel\": " << s.beams_per_pixel << ",\n  \"device_ms\": " << s.device_ms
+     << ",\n  \"wall_ms\": " << s.wall_ms << ",\n  \"compile_ms\": " << s.compile_ms
+     << ",\n  \"spirv_from_cache\": " << (s.spirv_from_cache ? "true" : "false")
+     << ",\n  \"interval_evals\": " << s.interval_evals << ",\n  \"point_evals\": " << s.point_evals
+     << ",\n  \"undecided\": " << s.undecided << ",\n  \"singular_normals\": " << s.singular
+     << ",\n  \"device_memory_bytes\": " << s.device_memory_bytes << ",\n  \"beams_per_level\": [";
+  for (size_t i = 0; i < s.beams_per_level.size(); ++i) os << (i ? ", " : "") << s.beams_per_level[i];
+  os << "],\n  \"passes\": [";
+  for (size_t i = 0; i < s.passes.size(); ++i)
+    os << (i ? ", " : "") << "{\"name\": " << json_str(s.passes[i].name) << ", \"device_ms\": " << s.passes[i].device_ms
+       << "}";
+  os << "]\n}\n";
+  return os.str();
+}
+
+}  // namespace beamcast

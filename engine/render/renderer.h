@@ -1,0 +1,68 @@
+// A renderer of one surface: compiles the formula's pass once, then renders
+// frames (the camera may change between frames without recompiling).
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "expr/expr.h"
+#include "image/image_io.h"
+#include "scene/scene.h"
+#include "vk/compute.h"
+
+namespace beamcast {
+
+enum class Method { Ray };
+Method method_by_name(const std::string& name);  // throws Usage
+const char* method_name(Method m);
+
+struct RenderOptions {
+  Method method = Method::Ray;
+  bool widen_exact = false;  // exact next-float widening instead of the cheaper sound one
+  // Leaf extent of the depth search relative to depth: 2^-16 keeps the depth
+  // error of a tangent (no sign change) leaf below 1e-5, 10x under the 1e-4
+  // the tests ask, while costing only ~16 levels.
+  double depth_tol = 1.0 / 65536.0;
+  // Nodes one search may visit before it is "undecided" (then taken as a hit):
+  // 2^14 is ~100x the typical 30-150, so it only stops pathological searches.
+  uint32_t budget = 1u << 14;
+};
+
+struct RenderStats {
+  std::string method, device, driver;
+  int width = 0, height = 0, beams_per_pixel = 1;
+  double device_ms = 0.0, wall_ms = 0.0, compile_ms = 0.0;
+  bool spirv_from_cache = false;
+  uint64_t interval_evals = 0, point_evals = 0, undecided = 0, singular = 0;
+  std::vector<vk::PassTime> passes;
+  std::vector<uint64_t> beams_per_level;
+  uint64_t device_memory_bytes = 0;
+};
+std::string to_json(const RenderStats& s);
+
+struct RenderResult {
+  Frame frame;
+  RenderStats stats;
+};
+
+class Renderer {
+ public:
+  Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptions& opts = {});
+  ~Renderer();
+  // Renders `scene` (same formula and bounds as at construction; camera,
+  // image size and shading may differ).
+  RenderResult render(const Scene& scene);
+  const Expr& expr() const { return expr_; }
+
+ private:
+  const vk::Context& ctx_;
+  RenderOptions opts_;
+  Expr expr_;
+  std::array<double, 6> bounds_;
+  double compile_ms_ = 0.0;
+  bool from_cache_ = false;
+  std::unique_ptr<vk::Kernel> kernel_;
+  std::unique_ptr<vk::Buffer> params_, pixels_, counters_;
+};
+
+}  // namespace beamcast

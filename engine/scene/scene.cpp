@@ -1,0 +1,315 @@
+// Scene files (DESIGN.md §2 "Scene file"): TOML via toml++, strict about
+// tables, keys, types and array lengths; every message names the file and the
+// full key (`scene.toml: camera.fovy: expected a number, got a string`).
+#include "scene/scene.h"
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <sstream>
+#include <string_view>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "util/error.h"
+
+namespace beamcast {
+namespace {
+
+using Vec3 = std::array<double, 3>;
+
+std::string fmt(double v) {
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+[[noreturn]] void fail(const std::string& source, const std::string& key, const std::string& what) {
+  throw Error(ErrorKind::Scene, source + ": " + key + ": " + what);
+}
+
+std::string type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::none: return "nothing";
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a float";
+    case toml::node_type::boolean: return "a boolean";
+    case toml::node_type::date: return "a date";
+    case toml::node_type::time: return "a time";
+    case toml::node_type::date_time: return "a date-time";
+  }
+  return "an unknown value";
+}
+
+std::string join(const std::vector<std::string_view>& names) {
+  std::string s;
+  for (auto n : names) s += (s.empty() ? "" : ", ") + std::string(n);
+  return s;
+}
+
+// Typed access to TOML nodes; every failure names the source and the full key.
+class Reader {
+ public:
+  explicit Reader(const std::string& source) : src_(source) {}
+
+  double number(const toml::node& n, const std::string& key) const {
+    if (auto i = n.as_integer()) return static_cast<double>(i->get());
+    if (auto f = n.as_floating_point()) return f->get();
+    fail(src_, key, "expected a number, got " + type_name(n));
+  }
+
+  // An integer; a float with an integral value (512.0) is accepted too.
+  int integer(const toml::node& n, const std::string& key) const {
+    int64_t v = 0;
+    if (auto i = n.as_integer()) {
+      v = i->get();
+    } else if (auto f = n.as_floating_point()) {
+      const double d = f->get();
+      if (!(std::fabs(d) < 1e18) || d != std::trunc(d)) fail(src_, key, "expected an integer, got " + fmt(d));
+      v = static_cast<int64_t>(d);
+    } else {
+      fail(src_, key, "expected an integer, got " + type_name(n));
+    }
+    if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+      fail(src_, key, "value " + std::to_string(v) + " is out of range");
+    return static_cast<int>(v);
+  }
+
+  std::string string(const toml::node& n, const std::string& key) const {
+    if (auto s = n.as_string()) return s->get();
+    fail(src_, key, "expected a string, got " + type_name(n));
+  }
+
+  template <size_t N>
+  std::array<double, N> numbers(const toml::node& n, const std::string& key) const {
+    const std::string want = "expected an array of " + std::to_string(N) + " numbers";
+    auto a = n.as_array();
+    if (!a) fail(src_, key, want + ", got " + type_name(n));
+    if (a->size() != N) fail(src_, key, want + ", got " + std::to_string(a->size()) + " elements");
+    std::array<double, N> out{};
+    for (size_t i = 0; i < N; ++i) out[i] = number(*a->get(i), key + "[" + std::to_string(i) + "]");
+    return out;
+  }
+
+  using Handler = std::function<void(const toml::node&, const std::string& key)>;
+
+  // Calls the handler of each key of `t` (named `prefix`); a key without a
+  // handler is an error.
+  void each(const toml::node& n, const std::string& prefix,
+            const std::vector<std::pair<std::string_view, Handler>>& handlers) const {
+    auto t = n.as_table();
+    if (!t) fail(src_, prefix, "expected a table, got " + type_name(n));
+    for (auto&& [k, v] : *t) {
+      const std::string key = prefix + "." + std::string(k.str());
+      const Handler* h = nullptr;
+      std::vector<std::string_view> names;
+      for (auto& [name, handler] : handlers) {
+        names.push_back(name);
+        if (name == k.str()) h = &handler;
+      }
+      if (!h) fail(src_, key, "unknown key (expected one of " + join(names) + ")");
+      (*h)(v, key);
+    }
+  }
+
+ private:
+  const std::string& src_;
+};
+
+bool is_identifier(const std::string& s) {
+  auto alpha = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; };
+  if (s.empty() || !alpha(s[0])) return false;
+  for (char c : s)
+    if (!alpha(c) && !(c >= '0' && c <= '9')) return false;
+  return true;
+}
+
+bool is_reserved(const std::string& s) {
+  static const char* const kReserved[] = {"x",   "y",   "z",   "pi",  "e",    "sqrt", "exp",
+                                          "log", "sin", "cos", "tan", "atan", "abs",  "min",
+                                          "max", "pow"};
+  for (const char* r : kReserved)
+    if (s == r) return true;
+  return false;
+}
+
+template <size_t N>
+bool all_finite(const std::array<double, N>& a) {
+  for (double v : a)
+    if (!std::isfinite(v)) return false;
+  return true;
+}
+
+template <size_t N>
+std::string show(const std::array<double, N>& a) {
+  std::string s = "[";
+  for (size_t i = 0; i < N; ++i) s += (i ? ", " : "") + fmt(a[i]);
+  return s + "]";
+}
+
+Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+double norm(const Vec3& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
+Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+}  // namespace
+
+Scene parse_scene(const std::string& toml_text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, source);
+  } catch (const toml::parse_error& e) {
+    const auto& b = e.source().begin;
+    throw Error(ErrorKind::Scene, source + ":" + std::to_string(b.line) + ":" +
+                                      std::to_string(b.column) + ": " + std::string(e.description()));
+  }
+
+  Scene s;
+  s.source = source;
+  bool have_f = false;
+  const Reader r(source);
+  Camera& c = s.camera;
+
+  for (auto&& [k, v] : root) {
+    const std::string key(k.str());
+    if (key == "surface") {
+      r.each(v, key, {{"f", [&](auto& n, auto& kk) {
+                        s.formula = r.string(n, kk);
+                        have_f = true;
+                      }},
+                      {"bounds", [&](auto& n, auto& kk) { s.bounds = r.numbers<6>(n, kk); }}});
+    } else if (key == "params") {
+      auto t = v.as_table();
+      if (!t) fail(source, key, "expected a table, got " + type_name(v));
+      for (auto&& [pk, pv] : *t) {
+        const std::string name(pk.str());
+        s.params[name] = r.number(pv, key + "." + name);
+      }
+    } else if (key == "camera") {
+      r.each(v, key,
+             {{"eye", [&](auto& n, auto& kk) { c.eye = r.numbers<3>(n, kk); }},
+              {"target", [&](auto& n, auto& kk) { c.target = r.numbers<3>(n, kk); }},
+              {"up", [&](auto& n, auto& kk) { c.up = r.numbers<3>(n, kk); }},
+              {"fovy", [&](auto& n, auto& kk) { c.fovy_deg = r.number(n, kk); }},
+              {"projection",
+               [&](auto& n, auto& kk) {
+                 const std::string p = r.string(n, kk);
+                 if (p == "perspective") c.projection = Projection::Perspective;
+                 else if (p == "orthographic") c.projection = Projection::Orthographic;
+                 else fail(source, kk, "unknown projection \"" + p + "\" (expected \"perspective\" or \"orthographic\")");
+               }},
+              {"height", [&](auto& n, auto& kk) { c.height = r.number(n, kk); }},
+              {"near", [&](auto& n, auto& kk) { c.near = r.number(n, kk); }}});
+    } else if (key == "image") {
+      r.each(v, key,
+             {{"width", [&](auto& n, auto& kk) { s.image.width = r.integer(n, kk); }},
+              {"height", [&](auto& n, auto& kk) { s.image.height = r.integer(n, kk); }},
+              {"beams_per_pixel", [&](auto& n, auto& kk) { s.image.beams_per_pixel = r.integer(n, kk); }}});
+    } else if (key == "shading") {
+      r.each(v, key,
+             {{"color", [&](auto& n, auto& kk) { s.shading.color = r.numbers<3>(n, kk); }},
+              {"background", [&](auto& n, auto& kk) { s.shading.background = r.numbers<3>(n, kk); }},
+              {"light", [&](auto& n, auto& kk) { s.shading.light = r.numbers<3>(n, kk); }}});
+    } else {
+      fail(source, key,
+           std::string(v.is_table() ? "unknown table" : "unknown key") +
+               " (expected one of the tables surface, params, camera, image, shading)");
+    }
+  }
+  if (!have_f) fail(source, "surface.f", "missing (a scene needs a formula)");
+  validate_scene(s);
+  return s;
+}
+
+Scene load_scene(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw Error(ErrorKind::Io, path + ": is a directory");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorKind::Io, path + ": cannot open for reading: " + std::generic_category().message(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw Error(ErrorKind::Io, path + ": read error");
+  return parse_scene(text.str(), path);
+}
+
+Scene default_scene() {
+  Scene s;
+  s.formula = "(x^2 + y^2 + z^2 + R^2 - r^2)^2 - 4*R^2*(x^2 + y^2)";
+  s.params = {{"R", 1.0}, {"r", 0.4}};
+  s.bounds = {-1.5, 1.5, -1.5, 1.5, -0.5, 0.5};
+  s.camera.eye = {0.0, -3.0, 2.0};
+  s.camera.target = {0.0, 0.0, 0.0};
+  s.camera.up = {0.0, 0.0, 1.0};
+  s.camera.fovy_deg = 40.0;
+  return s;
+}
+
+void validate_scene(const Scene& s) {
+  const std::string& src = s.source;
+  if (s.formula.find_first_not_of(" \t\r\n") == std::string::npos) fail(src, "surface.f", "is empty");
+
+  if (!all_finite(s.bounds)) fail(src, "surface.bounds", "must be finite numbers, got " + show(s.bounds));
+  static const char* const kAxis[] = {"x", "y", "z"};
+  for (int i = 0; i < 3; ++i) {
+    const double lo = s.bounds[2 * i], hi = s.bounds[2 * i + 1];
+    if (!(lo < hi))
+      fail(src, "surface.bounds",
+           std::string("empty box: ") + kAxis[i] + "min (" + fmt(lo) + ") must be less than " + kAxis[i] +
+               "max (" + fmt(hi) + ")");
+  }
+
+  for (const auto& [name, value] : s.params) {
+    const std::string key = "params." + name;
+    if (!is_identifier(name)) fail(src, key, "\"" + name + "\" is not a valid name (letters, digits, _)");
+    if (is_reserved(name)) fail(src, key, "\"" + name + "\" is reserved (a variable, constant or function)");
+    if (!std::isfinite(value)) fail(src, key, "must be a finite number, got " + fmt(value));
+  }
+
+  const Camera& c = s.camera;
+  for (auto [key, v] : {std::pair{"camera.eye", &c.eye}, {"camera.target", &c.target}, {"camera.up", &c.up}})
+    if (!all_finite(*v)) fail(src, key, "must be finite numbers, got " + show(*v));
+  const Vec3 dir = sub(c.target, c.eye);
+  const double dist = norm(dir);
+  if (dist == 0.0) fail(src, "camera.target", "equals camera.eye, so there is no view direction");
+  const double up_len = norm(c.up);
+  if (up_len == 0.0) fail(src, "camera.up", "must not be zero");
+  if (norm(cross(dir, c.up)) <= 1e-9 * dist * up_len)
+    fail(src, "camera.up", show(c.up) + " is parallel to the view direction");
+  if (!(c.fovy_deg > 0.0 && c.fovy_deg < 180.0))
+    fail(src, "camera.fovy", "must be in (0, 180) degrees, got " + fmt(c.fovy_deg));
+  if (!(c.height > 0.0 && std::isfinite(c.height)))
+    fail(src, "camera.height", "must be a positive number, got " + fmt(c.height));
+  if (!(c.near >= 0.0 && std::isfinite(c.near)))
+    fail(src, "camera.near", "must be a finite number >= 0, got " + fmt(c.near));
+
+  const std::string range = "must be between 1 and " + std::to_string(kMaxImageSide) + ", got ";
+  if (s.image.width < 1 || s.image.width > kMaxImageSide)
+    fail(src, "image.width", range + std::to_string(s.image.width));
+  if (s.image.height < 1 || s.image.height > kMaxImageSide)
+    fail(src, "image.height", range + std::to_string(s.image.height));
+  if (s.image.beams_per_pixel != 1 && s.image.beams_per_pixel != 4)
+    fail(src, "image.beams_per_pixel", "must be 1 or 4, got " + std::to_string(s.image.beams_per_pixel));
+
+  const Shading& sh = s.shading;
+  for (auto [key, v] : {std::pair{"shading.color", &sh.color}, {"shading.background", &sh.background}}) {
+    if (!all_finite(*v)) fail(src, key, "must be finite numbers, got " + show(*v));
+    for (double x : *v)
+      if (x < 0.0) fail(src, key, "components must be >= 0, got " + show(*v));
+  }
+  if (!all_finite(sh.light)) fail(src, "shading.light", "must be finite numbers, got " + show(sh.light));
+  if (norm(sh.light) == 0.0) fail(src, "shading.light", "must not be zero");
+}
+
+}  // namespace beamcast

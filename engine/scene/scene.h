@@ -1,0 +1,67 @@
+// A scene: what one picture needs and nothing more (DESIGN.md §2 "Scene file"):
+// the function and its box, the camera, the image, a few shading colours and
+// the method's knobs. Every key but surface.f has a default.
+#pragma once
+#include <array>
+#include <map>
+#include <string>
+
+namespace beamcast {
+
+enum class Projection { Perspective, Orthographic };
+
+struct Camera {
+  std::array<double, 3> eye{0.0, -3.0, 2.0};
+  std::array<double, 3> target{0.0, 0.0, 0.0};
+  std::array<double, 3> up{0.0, 0.0, 1.0};
+  Projection projection = Projection::Perspective;
+  double fovy_deg = 40.0;  // perspective: vertical field of view
+  double height = 3.0;     // orthographic: world height of the view
+  double near = 0.0;       // rays start at view depth w >= near
+};
+
+struct ImageSpec {
+  int width = 512;
+  int height = 512;
+  int beams_per_pixel = 1;  // 1 or 4
+};
+
+struct Shading {
+  std::array<double, 3> color{0.85, 0.55, 0.3};
+  std::array<double, 3> background{0.08, 0.08, 0.1};
+  std::array<double, 3> light{1.0, 1.0, 2.0};  // direction towards the light
+};
+
+struct Scene {
+  std::string formula;                               // surface.f
+  std::array<double, 6> bounds{-2, 2, -2, 2, -2, 2};  // xmin xmax ymin ymax zmin zmax
+  std::map<std::string, double> params;              // [params]: named constants
+  Camera camera;
+  ImageSpec image;
+  Shading shading;
+  std::string source = "<built-in>";  // file name, for messages
+};
+
+// Largest image side accepted: 16384 keeps every per-pixel buffer well inside
+// the 4 GiB a Vulkan storage buffer range may address on common devices.
+inline constexpr int kMaxImageSide = 16384;
+
+// Parses a scene from TOML text; `source` names it in errors. Throws
+// beamcast::Error(ErrorKind::Scene) naming the file, the key and the problem
+// for: TOML syntax errors (with line and column), unknown tables or keys,
+// wrong types, wrong array lengths, invalid values (empty bounds, fovy outside
+// (0, 180), non-positive sizes, sizes above kMaxImageSide, beams_per_pixel not
+// 1 or 4, eye == target, up parallel to the view direction, unknown projection).
+Scene parse_scene(const std::string& toml_text, const std::string& source);
+
+// Reads and parses a scene file (ErrorKind::Io if it cannot be read).
+Scene load_scene(const std::string& path);
+
+// The built-in default scene: a torus (R = 1, r = 0.4, axis z).
+Scene default_scene();
+
+// Re-checks the invariants parse_scene enforces (after command-line overrides
+// such as --width). Throws ErrorKind::Scene or Usage.
+void validate_scene(const Scene& s);
+
+}  // namespace beamcast

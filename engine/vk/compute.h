@@ -1,0 +1,97 @@
+// Compute building blocks over a Context: host-visible buffers, kernels
+// (pipeline + descriptor set from SPIR-V) and a recorder that brackets every
+// dispatch with timestamps (niagara-style: dispatch takes thread counts and
+// derives group counts from the local size read back from the SPIR-V).
+#pragma once
+#include <array>
+#include <string>
+#include <vector>
+
+#include "vk/context.h"
+
+namespace beamcast::vk {
+
+// A buffer in host-visible, coherent memory, mapped for its whole life.
+// (Device-local host-visible memory is preferred where the device has it.)
+class Buffer {
+ public:
+  Buffer(const Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage);
+  ~Buffer();
+  Buffer(Buffer&&) noexcept = default;
+  Buffer& operator=(Buffer&&) noexcept = default;
+  VkBuffer get() const { return buffer_.get(); }
+  VkDeviceSize size() const { return size_; }
+  void* data() const { return mapped_; }
+  template <class T>
+  T* as() const { return static_cast<T*>(mapped_); }
+
+ private:
+  VkDeviceSize size_ = 0;
+  MemoryHandle memory_;  // declared before buffer_: the buffer is destroyed first
+  BufferHandle buffer_;
+  void* mapped_ = nullptr;
+};
+
+// A compute pipeline whose bindings 0..n-1 of set 0 have the given types.
+class Kernel {
+ public:
+  Kernel(const Context& ctx, const std::vector<uint32_t>& spirv, std::vector<VkDescriptorType> bindings,
+         std::string name);
+  // Points binding i at buffers[i] (whole range).
+  void bind(const std::vector<const Buffer*>& buffers);
+  const std::string& name() const { return name_; }
+  std::array<uint32_t, 3> local_size() const { return local_; }
+  VkPipeline pipeline() const { return pipeline_.get(); }
+  VkPipelineLayout layout() const { return layout_.get(); }
+  VkDescriptorSet set() const { return set_; }
+
+ private:
+  VkDevice device_;
+  std::string name_;
+  std::vector<VkDescriptorType> types_;
+  std::array<uint32_t, 3> local_{1, 1, 1};
+  SetLayoutHandle set_layout_;
+  PipelineLayoutHandle layout_;
+  PipelineHandle pipeline_;
+  DescriptorPoolHandle pool_;
+  VkDescriptorSet set_ = VK_NULL_HANDLE;  // freed with pool_
+};
+
+struct PassTime {
+  std::string name;
+  double device_ms = 0.0;
+};
+
+// Records one command buffer, submits it and waits.
+class Recorder {
+ public:
+  // Up to 64 timed passes per submission: a frame of the ray or beam method
+  // uses fewer than 20.
+  static constexpr uint32_t kMaxPasses = 64;
+  explicit Recorder(const Context& ctx);
+  ~Recorder();
+  Recorder(const Recorder&) = delete;
+  Recorder& operator=(const Recorder&) = delete;
+
+  void fill(const Buffer& b, uint32_t value);  // vkCmdFillBuffer, then a barrier
+  // Dispatches enough groups to cover `threads` invocations, timed, then a
+  // barrier so the next pass and the host see the results.
+  void dispatch(const Kernel& k, std::array<uint32_t, 3> threads);
+  // Submits, waits, reads the timestamps; throws on failure or validation messages.
+  std::vector<PassTime> submit_and_wait();
+  // Device time from the first to the last timestamp of the submission.
+  double total_device_ms() const { return total_ms_; }
+
+ private:
+  void barrier();
+  const Context& ctx_;
+  VkCommandBuffer cmd_ = VK_NULL_HANDLE;
+  QueryPoolHandle queries_;
+  FenceHandle fence_;
+  std::vector<std::string> names_;
+  double total_ms_ = 0.0;
+  bool recording_ = false;
+  void begin();
+};
+
+}  // namespace beamcast::vk

@@ -1,0 +1,105 @@
+// The Vulkan compute context: a headless instance (validation layers on with
+// ContextOptions::validate or BEAMCAST_VALIDATE=1), one physical device chosen
+// by name or index (default: discrete GPU, then integrated, virtual, CPU),
+// one compute queue, a command pool and an on-disk pipeline cache.
+#pragma once
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "vk/handle.h"
+
+namespace beamcast::vk {
+
+struct DeviceInfo {
+  uint32_t index = 0;
+  std::string name, type, driver, api_version;
+  bool usable = false;   // Vulkan 1.2 and a compute queue
+  std::string why_not;   // when not usable
+};
+
+struct ContextOptions {
+  bool validate = false;  // also on when BEAMCAST_VALIDATE=1
+  std::string device;     // name (substring, case-insensitive) or index; empty: best
+};
+
+// Owns the VkInstance (and the debug messenger).
+class Instance {
+ public:
+  explicit Instance(bool validate);
+  ~Instance();
+  Instance(const Instance&) = delete;
+  Instance& operator=(const Instance&) = delete;
+  VkInstance get() const { return instance_; }
+  bool validating() const { return messenger_ != VK_NULL_HANDLE; }
+  std::vector<std::string> messages() const;
+
+ private:
+  static VKAPI_ATTR VkBool32 VKAPI_CALL on_message(VkDebugUtilsMessageSeverityFlagBitsEXT,
+                                                   VkDebugUtilsMessageTypeFlagsEXT,
+                                                   const VkDebugUtilsMessengerCallbackDataEXT*, void*);
+  VkInstance instance_ = VK_NULL_HANDLE;
+  VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+  mutable std::mutex mu_;
+  std::vector<std::string> messages_;
+};
+
+// Owns the VkDevice.
+class Device {
+ public:
+  Device(VkPhysicalDevice pd, uint32_t queue_family);
+  ~Device();
+  Device(const Device&) = delete;
+  Device& operator=(const Device&) = delete;
+  VkDevice get() const { return device_; }
+
+ private:
+  VkDevice device_ = VK_NULL_HANDLE;
+};
+
+class Context {
+ public:
+  explicit Context(const ContextOptions& opts = {});
+  ~Context();  // saves the pipeline cache
+
+  // Every device the loader sees (for `beamcast devices`).
+  static std::vector<DeviceInfo> list_devices();
+
+  VkDevice device() const { return device_->get(); }
+  VkPhysicalDevice physical() const { return physical_; }
+  VkQueue queue() const { return queue_; }
+  uint32_t queue_family() const { return queue_family_; }
+  VkCommandPool command_pool() const { return pool_.get(); }
+  VkPipelineCache pipeline_cache() const { return cache_.get(); }
+  const DeviceInfo& info() const { return info_; }
+  const VkPhysicalDeviceLimits& limits() const { return limits_; }
+  bool has_timestamps() const { return timestamps_; }
+  uint32_t subgroup_size() const { return subgroup_size_; }
+
+  // A memory type with `want` among `type_bits`; throws if none.
+  uint32_t find_memory(uint32_t type_bits, VkMemoryPropertyFlags want) const;
+
+  // Validation messages so far; check_validation throws if there are any.
+  std::vector<std::string> validation_messages() const { return instance_->messages(); }
+  bool validating() const { return instance_->validating(); }
+  void check_validation() const;
+
+ private:
+  std::string cache_path() const;
+  // Declaration order = construction order; destruction runs backwards.
+  std::unique_ptr<Instance> instance_;
+  VkPhysicalDevice physical_ = VK_NULL_HANDLE;
+  DeviceInfo info_;
+  VkPhysicalDeviceLimits limits_{};
+  VkPhysicalDeviceMemoryProperties memory_{};
+  uint32_t queue_family_ = 0;
+  bool timestamps_ = false;
+  uint32_t subgroup_size_ = 1;
+  std::unique_ptr<Device> device_;
+  VkQueue queue_ = VK_NULL_HANDLE;
+  CommandPoolHandle pool_;
+  PipelineCacheHandle cache_;
+};
+
+}  // namespace beamcast::vk

@@ -1,0 +1,61 @@
+// Structs and constants shared by the C++ host and the GLSL passes: one
+// definition, included by both (niagara-style). Members are vec4/uvec4 only,
+// so std140/std430 and C++ agree without padding rules; the host
+// static_asserts the sizes (engine/render/gpu_types.h).
+#ifndef BC_TYPES_H
+#define BC_TYPES_H
+
+#ifdef __cplusplus
+#include <glm/glm.hpp>
+namespace beamcast::gpu {
+using vec4 = glm::vec4;
+using uvec4 = glm::uvec4;
+#define BC_CONST inline constexpr unsigned
+#else
+#define BC_CONST const uint
+#endif
+
+// Invocations per workgroup for 1D passes; 64 = 8 subgroups of lavapipe's 8
+// lanes, and a common multiple of NVIDIA's 32 and AMD's 64.
+BC_CONST kLocalSize1D = 64;
+// Workgroup side for 2D (per-pixel) passes: 8x8 = 64 invocations, square so a
+// subgroup holds neighbouring pixels (less divergence).
+BC_CONST kLocalSide2D = 8;
+
+// Slots of the counter buffer (uint atomics), read back for the statistics.
+BC_CONST kCounterIntervalEvals = 0;
+BC_CONST kCounterPointEvals = 1;
+BC_CONST kCounterUndecided = 2;  // searches that ran out of budget
+BC_CONST kCounterSingular = 3;   // hits whose gradient vanished (fallback normal)
+BC_CONST kCounterCount = 4;
+
+// Per-frame parameters of a render pass (uniform buffer).
+struct FrameParams {
+  vec4 eye;         // xyz: eye E; w: 0 perspective, 1 orthographic
+  vec4 forward;     // xyz: f; w: k = tan(fovy/2) (perspective) or height/2 (ortho)
+  vec4 right;       // xyz: r; w: aspect W/H
+  vec4 up;          // xyz: u; w: near (rays start at view depth w >= near)
+  vec4 box_lo;      // xyz: bounds minimum
+  vec4 box_hi;      // xyz: bounds maximum
+  vec4 color;       // xyz: surface colour (linear)
+  vec4 background;  // xyz: background colour (linear)
+  vec4 light;       // xyz: unit direction towards the light
+  uvec4 size;       // x: width, y: height, z: samples per pixel side (1 or 2), w: max level
+  vec4 tol;         // x: leaf depth extent relative to depth; y: search budget (nodes)
+};
+
+// Parameters of the evaluation pass (`beamcast eval`, property tests).
+struct EvalParams {
+  uvec4 count;  // x: number of boxes / points
+};
+
+// One output pixel of a render.
+struct Pixel {
+  vec4 rgba;  // linear colour composited over the background; a: coverage
+  vec4 zn;    // x: distance eye→hit (+inf on a miss); yzw: unit normal (0 on a miss)
+};
+
+#ifdef __cplusplus
+}  // namespace beamcast::gpu
+#endif
+#endif

@@ -1,0 +1,263 @@
+// Interval op library: i_NAME(...) for every op of engine/expr/ops.h.
+//
+// Theory (DESIGN.md §3). An interval is a vec2 (lo, hi). GLSL has no directed
+// rounding, so every computed bound is moved outward by at least the op's
+// error bound:
+//  - add, sub, mul: correctly rounded in Vulkan, so one step suffices. Two
+//    widenings exist (BC_WIDEN_EXACT picks): the exact next float (bit step),
+//    or the cheaper v -/+ (|v|*2^-23 + FLT_MIN), which is at least one ulp of v.
+//  - div 2.5 ulp, sqrt (= 1/inversesqrt) ~4.5 ulp, exp 3+2|x| ulp, log 3 ulp or
+//    2^-21 absolute on [0.5, 2], atan 4096 ulp: the Vulkan specification's
+//    bounds ("Precision and Operation of SPIR-V Instructions"), each widened
+//    by one more ulp for the rounding of the widening itself.
+//  - sin, cos, tan: our own range reduction and polynomials (below), whose
+//    bound holds on any device because they only use add and mul.
+// The FLT_MIN absolute term keeps bounds sound where denormals are flushed.
+// Invariants: lo < +inf, hi > -inf, never NaN (0*inf in a product is 0).
+// Domain: an op on an argument partly outside its domain is evaluated on the
+// part inside; wholly outside sets bc_empty, and F is then empty on the box
+// (every node of F must be defined for F to be).
+// File format: "//@section NAME [needs A B ...]" starts the fragment of op NAME;
+// engine/codegen assembles only the sections a formula uses.
+
+//@section common
+#define IV_INF uintBitsToFloat(0x7f800000u)
+#define IV_MAXF uintBitsToFloat(0x7f7fffffu)  // largest finite float
+#define IV_MINN uintBitsToFloat(0x00800000u)  // FLT_MIN = 2^-126, smallest normal
+#define IV_EPS uintBitsToFloat(0x34000000u)   // 2^-23: one ulp of 1
+#define IV_EMPTY vec2(IV_INF, -IV_INF)
+#define IV_ENTIRE vec2(-IV_INF, IV_INF)
+bool bc_empty = false;
+
+bool iv_is_empty(vec2 a) { return !(a.x <= a.y); }
+bool iv_has_zero(vec2 a) { return a.x <= 0.0 && 0.0 <= a.y; }
+
+// Move v down / up by `ulps` ulps of v plus `abs_err` (and FLT_MIN).
+float dnw(float v, float ulps, float abs_err) {
+  float r = v - (abs(v) * (ulps * IV_EPS) + (abs_err + IV_MINN));
+  return v == IV_INF ? IV_MAXF : r;
+}
+float upw(float v, float ulps, float abs_err) {
+  float r = v + (abs(v) * (ulps * IV_EPS) + (abs_err + IV_MINN));
+  return v == -IV_INF ? -IV_MAXF : r;
+}
+
+#if BC_WIDEN_EXACT
+// The next float below / above v; within FLT_MIN of 0 step to -/+FLT_MIN.
+float dn(float v) {
+  if (v == IV_INF) return IV_MAXF;
+  if (v == -IV_INF) return v;
+  if (abs(v) < IV_MINN) return -IV_MINN;
+  int b = floatBitsToInt(v);
+  return intBitsToFloat(v > 0.0 ? b - 1 : b + 1);
+}
+float up(float v) {
+  if (v == -IV_INF) return -IV_MAXF;
+  if (v == IV_INF) return v;
+  if (abs(v) < IV_MINN) return IV_MINN;
+  int b = floatBitsToInt(v);
+  return intBitsToFloat(v > 0.0 ? b + 1 : b - 1);
+}
+#else
+float dn(float v) { return dnw(v, 1.0, 0.0); }
+float up(float v) { return upw(v, 1.0, 0.0); }
+#endif
+
+//@section neg
+vec2 i_neg(vec2 a) { return vec2(-a.y, -a.x); }
+
+//@section add
+vec2 i_add(vec2 a, vec2 b) { return vec2(dn(a.x + b.x), up(a.y + b.y)); }
+
+//@section sub
+vec2 i_sub(vec2 a, vec2 b) { return vec2(dn(a.x - b.y), up(a.y - b.x)); }
+
+//@section mul
+// An end-point product; 0 * inf is 0 ([0,1] * [1,inf] = [0,inf]).
+float iv_prod(float a, float b) {
+  float p = a * b;
+  return isnan(p) ? 0.0 : p;
+}
+vec2 i_mul(vec2 a, vec2 b) {
+  float p0 = iv_prod(a.x, b.x), p1 = iv_prod(a.x, b.y);
+  float p2 = iv_prod(a.y, b.x), p3 = iv_prod(a.y, b.y);
+  return vec2(dn(min(min(p0, p1), min(p2, p3))), up(max(max(p0, p1), max(p2, p3))));
+}
+
+//@section div needs mul
+// Vulkan bounds division by 2.5 ulp for |divisor| in [2^-126, 2^126]; divisor
+// end points within FLT_MIN of 0 count as 0, larger than 2^126 as unbounded.
+#define IV_DIV_MAX uintBitsToFloat(0x7e800000u)  // 2^126
+vec2 i_div(vec2 a, vec2 b) {
+  if (b.x >= IV_MINN || b.y <= -IV_MINN) {  // 0 not in b
+    if (max(abs(b.x), abs(b.y)) > IV_DIV_MAX) return IV_ENTIRE;
+    float q0 = a.x / b.x, q1 = a.x / b.y, q2 = a.y / b.x, q3 = a.y / b.y;
+    return vec2(dnw(min(min(q0, q1), min(q2, q3)), 3.5, 0.0),
+                upw(max(max(q0, q1), max(q2, q3)), 3.5, 0.0));
+  }
+  if (((floatBitsToUint(b.x) | floatBitsToUint(b.y)) & 0x7fffffffu) == 0u) {
+    bc_empty = true;  // b = [0, 0]: a/b is undefined everywhere
+    return vec2(0.0);
+  }
+  if (b.x > -IV_MINN && b.y >= IV_MINN) {  // b in [0, b.y]: 1/b in [1/b.y, inf]
+    float r = b.y > IV_DIV_MAX ? 0.0 : max(0.0, dnw(1.0 / b.y, 3.5, 0.0));
+    return i_mul(a, vec2(r, IV_INF));
+  }
+  if (b.y < IV_MINN && b.x <= -IV_MINN) {  // b in [b.x, 0]: 1/b in [-inf, 1/b.x]
+    float r = b.x < -IV_DIV_MAX ? 0.0 : min(0.0, upw(1.0 / b.x, 3.5, 0.0));
+    return i_mul(a, vec2(-IV_INF, r));
+  }
+  return IV_ENTIRE;  // 0 strictly inside b
+}
+
+//@section powi needs div
+// v^n for v >= 0, rounded down / up after every multiply (monotone in v).
+float iv_pow_dn(float v, int n) {
+  float r = v;
+  for (int i = 1; i < n; ++i) r = max(0.0, dn(r * v));
+  return r;
+}
+float iv_pow_up(float v, int n) {
+  float r = v;
+  for (int i = 1; i < n; ++i) r = up(r * v);
+  return r;
+}
+// x^n, n a nonzero integer constant: even powers fold the sign ([-1,2]^2 = [0,4]),
+// odd powers are monotone, negative powers are 1/x^|n|.
+vec2 i_powi(vec2 a, int n) {
+  int m = abs(n);
+  vec2 r;
+  if ((m & 1) == 0) {
+    float lo = (a.x <= 0.0 && a.y >= 0.0) ? 0.0 : min(abs(a.x), abs(a.y));
+    r = vec2(iv_pow_dn(lo, m), iv_pow_up(max(abs(a.x), abs(a.y)), m));
+  } else {
+    r.x = a.x >= 0.0 ? iv_pow_dn(a.x, m) : -iv_pow_up(-a.x, m);
+    r.y = a.y >= 0.0 ? iv_pow_up(a.y, m) : -iv_pow_dn(-a.y, m);
+  }
+  return n < 0 ? i_div(vec2(1.0), r) : r;
+}
+
+//@section sqrt
+vec2 i_sqrt(vec2 a) {
+  if (a.y < 0.0) {
+    bc_empty = true;
+    return vec2(0.0);
+  }
+  float lo = a.x < IV_MINN ? 0.0 : max(0.0, dnw(sqrt(a.x), 6.0, 0.0));
+  return vec2(lo, upw(sqrt(max(a.y, IV_MINN)), 6.0, 0.0));
+}
+
+//@section exp
+// Vulkan: exp is within 3 + 2|x| ulp; beyond |x| = 128 exp is 0 or inf anyway.
+vec2 i_exp(vec2 a) {
+  float ulo = 4.0 + 2.0 * min(abs(a.x), 128.0), uhi = 4.0 + 2.0 * min(abs(a.y), 128.0);
+  return vec2(max(0.0, dnw(exp(a.x), ulo, 0.0)), upw(exp(a.y), uhi, 0.0));
+}
+
+//@section log
+// Vulkan: log is within 3 ulp outside [0.5, 2] and 2^-21 absolute inside.
+#define IV_LOG_ABS uintBitsToFloat(0x35000000u)  // 2^-21
+vec2 i_log(vec2 a) {
+  if (a.y <= 0.0) {
+    bc_empty = true;
+    return vec2(0.0);
+  }
+  float lo = a.x < IV_MINN ? -IV_INF : dnw(log(a.x), 4.0, IV_LOG_ABS);
+  return vec2(lo, upw(log(max(a.y, IV_MINN)), 4.0, IV_LOG_ABS));
+}
+
+//@section pow needs exp log mul
+// x^y for real y is exp(y log x): defined for x > 0 (DESIGN.md §2).
+vec2 i_pow(vec2 a, vec2 b) { return i_exp(i_mul(b, i_log(a))); }
+
+//@section trig
+// sin and cos of a float: r = x - k*pi/2 by a three-part Cody-Waite reduction
+// (k*PIO2_1 and k*PIO2_2 are exact for |k| < 2^13, hence |x| <= 8192), then
+// minimax polynomials on [-pi/4, pi/4] (Cephes' sinf/cosf coefficients). Only
+// add and mul, so the error bound IV_TRIG_ERR holds on every device; it is
+// checked against double precision in tests/test_trig.cpp.
+const float IV_PIO2_1 = 1.5703125;
+const float IV_PIO2_2 = 4.837512969970703125e-4;
+const float IV_PIO2_3 = 7.54978995489188216e-8;
+const float IV_TWO_OVER_PI = 0.636619772367581343;
+const float IV_TRIG_MAX = 8192.0;
+#define IV_TRIG_ERR uintBitsToFloat(0x34800000u)  // 2^-22 (measured max 1.2e-7)
+const float IV_PI = 3.14159265358979;
+// (sin x, cos x), each within IV_TRIG_ERR.
+vec2 iv_sincos(float x) {
+  precise float k = floor(x * IV_TWO_OVER_PI + 0.5);
+  precise float r = ((x - k * IV_PIO2_1) - k * IV_PIO2_2) - k * IV_PIO2_3;
+  precise float z = r * r;
+  precise float s = r + r * z * ((-1.9515295891e-4 * z + 8.3321608736e-3) * z - 1.6666654611e-1);
+  precise float c = 1.0 - 0.5 * z + z * z * ((2.443315711809948e-5 * z - 1.388731625493765e-3) * z + 4.166664568298827e-2);
+  int q = int(k - 4.0 * floor(k * 0.25));  // k mod 4, also for negative k
+  if (q == 0) return vec2(s, c);
+  if (q == 1) return vec2(c, -s);
+  if (q == 2) return vec2(-s, -c);
+  return vec2(-c, s);
+}
+// Does [a.x, a.y] contain off + k*period for an integer k? Errs towards yes:
+// k may come out one too small (then the answer is yes) and the test point
+// gets a relative slack of 2^-20 for its own rounding.
+bool iv_contains_mod(vec2 a, float off, float period) {
+  float t = (a.x - off) / period;
+  float k = ceil(t - (1e-5 + 1e-6 * abs(t)));
+  return off + k * period <= a.y + (1e-5 + 1e-6 * abs(a.y));
+}
+// Trig over wide or huge intervals is the whole range. 6 < 2*pi leaves room
+// for the rounding of a.y - a.x.
+bool iv_trig_wide(vec2 a, float width) {
+  return !(a.y - a.x < width) || max(abs(a.x), abs(a.y)) > IV_TRIG_MAX;
+}
+
+//@section sin needs trig
+vec2 i_sin(vec2 a) {
+  if (iv_trig_wide(a, 6.0)) return vec2(-1.0, 1.0);
+  float s0 = iv_sincos(a.x).x, s1 = iv_sincos(a.y).x;
+  float lo = min(s0, s1) - IV_TRIG_ERR, hi = max(s0, s1) + IV_TRIG_ERR;
+  if (iv_contains_mod(a, 0.5 * IV_PI, 2.0 * IV_PI)) hi = 1.0;
+  if (iv_contains_mod(a, -0.5 * IV_PI, 2.0 * IV_PI)) lo = -1.0;
+  return vec2(max(lo, -1.0), min(hi, 1.0));
+}
+
+//@section cos needs trig
+vec2 i_cos(vec2 a) {
+  if (iv_trig_wide(a, 6.0)) return vec2(-1.0, 1.0);
+  float c0 = iv_sincos(a.x).y, c1 = iv_sincos(a.y).y;
+  float lo = min(c0, c1) - IV_TRIG_ERR, hi = max(c0, c1) + IV_TRIG_ERR;
+  if (iv_contains_mod(a, 0.0, 2.0 * IV_PI)) hi = 1.0;
+  if (iv_contains_mod(a, IV_PI, 2.0 * IV_PI)) lo = -1.0;
+  return vec2(max(lo, -1.0), min(hi, 1.0));
+}
+
+//@section tan needs trig div
+// tan is increasing between its poles pi/2 + k*pi; an end point's value is the
+// interval quotient of its sin and cos enclosures.
+vec2 iv_tan_point(float x) {
+  vec2 sc = iv_sincos(x);
+  return i_div(vec2(sc.x - IV_TRIG_ERR, sc.x + IV_TRIG_ERR), vec2(sc.y - IV_TRIG_ERR, sc.y + IV_TRIG_ERR));
+}
+vec2 i_tan(vec2 a) {
+  if (iv_trig_wide(a, 3.0) || iv_contains_mod(a, 0.5 * IV_PI, IV_PI)) return IV_ENTIRE;
+  return vec2(iv_tan_point(a.x).x, iv_tan_point(a.y).y);
+}
+
+//@section atan
+// Vulkan bounds atan by 4096 ulp; |atan| < pi/2.
+#define IV_PIO2_UP uintBitsToFloat(0x3fc90fdbu)  // pi/2 rounded up
+vec2 i_atan(vec2 a) {
+  return vec2(max(dnw(atan(a.x), 4097.0, 0.0), -IV_PIO2_UP), min(upw(atan(a.y), 4097.0, 0.0), IV_PIO2_UP));
+}
+
+//@section abs
+vec2 i_abs(vec2 a) {
+  if (a.x >= 0.0) return a;
+  if (a.y <= 0.0) return vec2(-a.y, -a.x);
+  return vec2(0.0, max(-a.x, a.y));
+}
+
+//@section min
+vec2 i_min(vec2 a, vec2 b) { return vec2(min(a.x, b.x), min(a.y, b.y)); }
+
+//@section max
+vec2 i_max(vec2 a, vec2 b) { return vec2(max(a.x, b.x), max(a.y, b.y)); }
