@@ -30,6 +30,10 @@
 bool bc_empty = false;
 
 bool iv_is_empty(vec2 a) { return !(a.x <= a.y); }
+// Sign tests by the bits, so a denormal keeps its sign where denormals are
+// flushed: v >= 0 (+0, -0 or a positive number), v <= 0 (likewise).
+bool iv_nonneg(float v) { uint b = floatBitsToUint(v); return (b >> 31) == 0u || (b & 0x7fffffffu) == 0u; }
+bool iv_nonpos(float v) { uint b = floatBitsToUint(v); return (b >> 31) == 1u || (b & 0x7fffffffu) == 0u; }
 bool iv_has_zero(vec2 a) { return a.x <= 0.0 && 0.0 <= a.y; }
 
 // Move v down / up by `ulps` ulps of v plus `abs_err` (and FLT_MIN).
@@ -85,11 +89,12 @@ vec2 i_mul(vec2 a, vec2 b) {
 }
 
 //@section div needs mul
-// Vulkan bounds division by 2.5 ulp for |divisor| in [2^-126, 2^126]; divisor
-// end points within FLT_MIN of 0 count as 0, larger than 2^126 as unbounded.
+// Vulkan bounds division by 2.5 ulp for |divisor| in [2^-126, 2^126]. Divisor
+// end points below 2^-126 in magnitude (denormals, which may be flushed) get
+// the one-sided or whole-line rules; above 2^126, the whole line.
 #define IV_DIV_MAX uintBitsToFloat(0x7e800000u)  // 2^126
 vec2 i_div(vec2 a, vec2 b) {
-  if (b.x >= IV_MINN || b.y <= -IV_MINN) {  // 0 not in b
+  if (b.x >= IV_MINN || b.y <= -IV_MINN) {  // 0 not in b, and no denormal divisor
     if (max(abs(b.x), abs(b.y)) > IV_DIV_MAX) return IV_ENTIRE;
     float q0 = a.x / b.x, q1 = a.x / b.y, q2 = a.y / b.x, q3 = a.y / b.y;
     return vec2(dnw(min(min(q0, q1), min(q2, q3)), 3.5, 0.0),
@@ -99,15 +104,15 @@ vec2 i_div(vec2 a, vec2 b) {
     bc_empty = true;  // b = [0, 0]: a/b is undefined everywhere
     return vec2(0.0);
   }
-  if (b.x > -IV_MINN && b.y >= IV_MINN) {  // b in [0, b.y]: 1/b in [1/b.y, inf]
+  if (iv_nonneg(b.x) && b.y >= IV_MINN) {  // b in [0, b.y]: 1/b in [1/b.y, inf]
     float r = b.y > IV_DIV_MAX ? 0.0 : max(0.0, dnw(1.0 / b.y, 3.5, 0.0));
     return i_mul(a, vec2(r, IV_INF));
   }
-  if (b.y < IV_MINN && b.x <= -IV_MINN) {  // b in [b.x, 0]: 1/b in [-inf, 1/b.x]
+  if (iv_nonpos(b.y) && b.x <= -IV_MINN) {  // b in [b.x, 0]: 1/b in [-inf, 1/b.x]
     float r = b.x < -IV_DIV_MAX ? 0.0 : min(0.0, upw(1.0 / b.x, 3.5, 0.0));
     return i_mul(a, vec2(-IV_INF, r));
   }
-  return IV_ENTIRE;  // 0 strictly inside b
+  return IV_ENTIRE;  // 0 inside b, or b within 2^-126 of 0
 }
 
 //@section powi needs div
@@ -158,7 +163,7 @@ vec2 i_exp(vec2 a) {
 // Vulkan: log is within 3 ulp outside [0.5, 2] and 2^-21 absolute inside.
 #define IV_LOG_ABS uintBitsToFloat(0x35000000u)  // 2^-21
 vec2 i_log(vec2 a) {
-  if (a.y <= 0.0) {
+  if (iv_nonpos(a.y)) {
     bc_empty = true;
     return vec2(0.0);
   }

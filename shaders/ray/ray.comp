@@ -10,8 +10,9 @@
 // interval extension of F over the segment's world box contains 0; otherwise
 // advance to the next node by stripping the trailing 1-bits and adding one;
 // the search is over when that carries back to the root. A segment no longer
-// than tol * t is a leaf: the first leaf that keeps 0 is the hit, refined by
-// bisection on the sign of F at points (where F changes sign).
+// than tol * t is a leaf. The first leaf that keeps 0 and where F changes sign
+// is the hit, refined by bisection on the sign of F; leaves that keep 0
+// without a sign change are candidates (see kMaxCandidates).
 layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
 layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
 layout(std430, set = 0, binding = 1) writeonly buffer Out { Pixel pixels[]; };
@@ -22,6 +23,12 @@ layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
 const uint kMaxLevel = 24u;
 // Sign-change refinement steps: halves the leaf 16 times (far below tol).
 const int kRefineSteps = 16;
+// How far past a leaf that keeps 0 without a sign change (a candidate) to
+// look for a sign change, in leaves. Interval overestimation keeps 0 in boxes
+// up to ~30 leaves in front of the surface on the gallery quartics; past 64
+// leaves the first candidate is the hit (a zero without a sign change, such
+// as F = G^2 or a sliver thinner than a leaf, has no sign change to find).
+const float kCandidateWindow = 64.0;
 
 uint g_interval_evals = 0u, g_point_evals = 0u, g_undecided = 0u, g_singular = 0u;
 
@@ -66,36 +73,49 @@ float f_at(vec3 o, vec3 d, float t) {
   return bc_f_point(o + t * d);
 }
 
-// First t in [t0, t1] where the surface may be, or -1.
+// Bisection on the sign of F in [ta, tb], where F(ta) = fa and F(tb) has the other sign.
+float refine(vec3 o, vec3 d, float ta, float tb, float fa) {
+  for (int i = 0; i < kRefineSteps; ++i) {
+    float tm = 0.5 * (ta + tb), fm = f_at(o, d, tm);
+    if (fa * fm <= 0.0) { tb = tm; } else { ta = tm; fa = fm; }
+  }
+  return 0.5 * (ta + tb);
+}
+
+// First t in [t0, t1] where the surface is (or may be), or -1.
 float search(vec3 o, vec3 d, float t0, float t1) {
   float span = t1 - t0;
   uint n = 1u;
   uint budget = uint(fp.tol.y);
+  float candidate = -1.0;  // first leaf that kept 0 without a sign change
+  float last_t = 0.0, last_f = 0.0;  // end of the last candidate leaf, F there
   for (uint iter = 0u;; ++iter) {
     uint level = uint(findMSB(n));
     float w = span * exp2(-float(level));
     float ta = t0 + float(n - (1u << level)) * w, tb = ta + w;
     if (iter >= budget) {  // out of budget: undecided, conservatively a hit
       g_undecided++;
-      return ta;
+      return candidate >= 0.0 ? candidate : ta;
     }
     vec2 f = f_on_segment(o, d, vec2(ta, tb));
     if (!iv_is_empty(f) && iv_has_zero(f)) {
-      if (w <= fp.tol.x * max(ta, 0.0) || level >= kMaxLevel) {
-        // Leaf: refine where F changes sign; otherwise its midpoint.
-        float fa = f_at(o, d, ta), fb = f_at(o, d, tb);
-        if (!(fa * fb <= 0.0)) return 0.5 * (ta + tb);
-        for (int i = 0; i < kRefineSteps; ++i) {
-          float tm = 0.5 * (ta + tb), fm = f_at(o, d, tm);
-          if (fa * fm <= 0.0) { tb = tm; } else { ta = tm; fa = fm; }
-        }
-        return 0.5 * (ta + tb);
+      if (w > fp.tol.x * max(ta, 0.0) && level < kMaxLevel) {
+        n = 2u * n;  // descend, nearer half first
+        continue;
       }
-      n = 2u * n;  // descend, nearer half first
-      continue;
+      if (candidate >= 0.0 && ta > last_t + kCandidateWindow * w) return candidate;
+      // Leaf: a root where F changes sign, refined by bisection. The sign is
+      // also compared with the last candidate's end, in case rounding hid the
+      // change inside that leaf.
+      float fa = f_at(o, d, ta), fb = f_at(o, d, tb);
+      if (candidate >= 0.0 && last_f * fa <= 0.0) return refine(o, d, last_t, ta, last_f);
+      if (fa * fb <= 0.0) return refine(o, d, ta, tb, fa);
+      if (candidate < 0.0) candidate = 0.5 * (ta + tb);
+      last_t = tb;
+      last_f = fb;
     }
     n = (n >> uint(findLSB(~n))) + 1u;  // strip trailing 1-bits, add one
-    if (n == 1u) return -1.0;           // carried past the root: no surface
+    if (n == 1u) return candidate;      // carried past the root: searched it all
   }
 }
 
