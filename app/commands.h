@@ -3,4 +3,5 @@ namespace beamcast::app {
 int cmd_render(int argc, char** argv);
 int cmd_eval(int argc, char** argv);
 int cmd_devices(int argc, char** argv);
+int cmd_bench_eval(int argc, char** argv);
 }  // namespace beamcast::app

@@ -15,7 +15,8 @@ static const char* kUsage =
     "                  [--width N] [--height N] [--bpp 1|4] [--method ray] [--expr F]\n"
     "                  [--widen fast|exact] [--device NAME|INDEX] [--validate]\n"
     "  beamcast eval --expr F --box x0,x1,y0,y1,z0,z1 [--cpu] [--device D] [--validate]\n"
-    "  beamcast devices\n";
+    "  beamcast devices\n"
+    "  beamcast bench-eval [--boxes N] [--repeat N] [--out FILE]   interval evaluations/s\n";
 
 int main(int argc, char** argv) {
   if (argc < 2 || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help")) {
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
     if (cmd == "render") return app::cmd_render(argc, argv);
     if (cmd == "eval") return app::cmd_eval(argc, argv);
     if (cmd == "devices") return app::cmd_devices(argc, argv);
+    if (cmd == "bench-eval") return app::cmd_bench_eval(argc, argv);
     throw Error(ErrorKind::Usage, "unknown command '" + cmd + "'\n" + kUsage);
   } catch (const ParseError& e) {
     std::cerr << "beamcast: formula error: " << e.what() << "\n";

@@ -8,13 +8,16 @@
 
 namespace beamcast {
 
-DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluator which, const ShaderOptions& opts)
+DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluator which, const ShaderOptions& opts,
+                                 bool throughput)
     : ctx_(ctx), which_(which) {
+  if (throughput && which != Evaluator::Interval) throw Error(ErrorKind::Internal, "throughput mode is interval only");
   auto t0 = std::chrono::steady_clock::now();
   ShaderOptions o = opts;
-  o.defines.emplace_back("BC_EVAL_MODE", std::to_string(static_cast<int>(which)));
+  o.defines.emplace_back("BC_EVAL_MODE", throughput ? "3" : std::to_string(static_cast<int>(which)));
   std::string src = assemble_shader(e, "eval/eval.comp", {which}, o);
   CompileResult spv = compile_compute(src, "eval.comp");
+  from_cache_ = spv.from_cache;
   kernel_ = std::make_unique<vk::Kernel>(
       ctx, spv.spirv,
       std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,

@@ -19,7 +19,10 @@ struct Box {
 
 class DeviceEvaluator {
  public:
-  DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluator which, const ShaderOptions& opts = {});
+  // `throughput`: the interval kernel evaluates 64 sub-boxes of each box
+  // (eval.comp mode 3) and returns their hull: for measuring evaluations/s.
+  DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluator which, const ShaderOptions& opts = {},
+                  bool throughput = false);
   ~DeviceEvaluator();
   // Interval mode: (lo, hi) per box; an empty enclosure is (+inf, -inf).
   std::vector<glm::vec2> intervals(const std::vector<Box>& boxes);
@@ -27,6 +30,8 @@ class DeviceEvaluator {
   std::vector<float> points(const std::vector<glm::vec3>& pts);
   std::vector<glm::vec4> gradients(const std::vector<glm::vec3>& pts);
   double compile_ms() const { return compile_ms_; }
+  bool spirv_from_cache() const { return from_cache_; }
+  static constexpr int kThroughputEvals = 64;  // must match shaders/eval/eval.comp
   double last_device_ms() const { return last_device_ms_; }
 
  private:
@@ -34,6 +39,7 @@ class DeviceEvaluator {
   const vk::Context& ctx_;
   Evaluator which_;
   double compile_ms_ = 0.0, last_device_ms_ = 0.0;
+  bool from_cache_ = false;
   std::unique_ptr<vk::Kernel> kernel_;
   std::unique_ptr<vk::Buffer> params_, in_, out_;
 };

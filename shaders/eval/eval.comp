@@ -1,7 +1,10 @@
 // Evaluation pass: one invocation per input, for `beamcast eval` and the
 // soundness property tests. BC_EVAL_MODE 0: interval over a box (in: lo.xyz,
 // hi.xyz as two vec4; out: vec2 (lo, hi), empty = (+inf, -inf));
-// 1: point (in: one vec4 point; out: float); 2: gradient (out: vec4).
+// 1: point (in: one vec4 point; out: float); 2: gradient (out: vec4);
+// 3: throughput: kThroughputEvals interval evaluations per invocation (the
+// box cut into slabs along its diagonal, so no sub-expression is loop
+// invariant), one store of their hull: measures evaluation, not memory.
 layout(local_size_x = kLocalSize1D) in;
 layout(std140, set = 0, binding = 0) uniform U { EvalParams ep; };
 layout(std430, set = 0, binding = 1) readonly buffer In { vec4 inputs[]; };
@@ -16,7 +19,18 @@ void main() {
   outputs[i] = vec4(r, 0.0, 0.0);
 #elif BC_EVAL_MODE == 1
   outputs[i] = vec4(bc_f_point(inputs[i].xyz), 0.0, 0.0, 0.0);
-#else
+#elif BC_EVAL_MODE == 2
   outputs[i] = bc_f_gradient(inputs[i].xyz);
+#else
+  const int kThroughputEvals = 64;
+  vec4 lo = inputs[2 * i], hi = inputs[2 * i + 1];
+  vec2 acc = IV_EMPTY;
+  for (int k = 0; k < kThroughputEvals; ++k) {
+    vec3 a = mix(lo.xyz, hi.xyz, float(k) / float(kThroughputEvals));
+    vec3 b = mix(lo.xyz, hi.xyz, float(k + 1) / float(kThroughputEvals));
+    vec2 r = bc_f_interval(vec2(a.x, b.x), vec2(a.y, b.y), vec2(a.z, b.z));
+    acc = vec2(min(acc.x, r.x), max(acc.y, r.y));
+  }
+  outputs[i] = vec4(acc, 0.0, 0.0);
 #endif
 }

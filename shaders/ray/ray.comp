@@ -21,8 +21,9 @@ layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
 // 24 levels: node offsets idx * width stay exact in float (idx < 2^24), so
 // neighbouring segments share their end point bit for bit.
 const uint kMaxLevel = 24u;
-// Sign-change refinement steps: halves the leaf 16 times (far below tol).
-const int kRefineSteps = 16;
+// Sign-change refinement steps: a leaf is <= 2^-16 of its depth, so 8 halvings
+// reach 2^-24, float's own resolution of that depth.
+const int kRefineSteps = 8;
 // How far past a leaf that keeps 0 without a sign change (a candidate) to
 // look for a sign change, in leaves. Interval overestimation keeps 0 in boxes
 // up to ~30 leaves in front of the surface on the gallery quartics; past 64
