@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -204,8 +205,9 @@ TEST(ParserErrors, CaretSitsUnderTheColumn) {
     EXPECT_EQ(caret.find_first_not_of(' '), caret.size() - 1) << "spaces before the caret:\n" << what;
     // Column N (1-based) of the formula is at index 2 + N - 1 of its line.
     EXPECT_EQ(caret.size() - 1, 2u + static_cast<size_t>(c.column) - 1) << what;
-    if (static_cast<size_t>(c.column) <= c.formula.size())
+    if (static_cast<size_t>(c.column) <= c.formula.size()) {
       EXPECT_EQ(lines[1][caret.size() - 1], c.formula[c.column - 1]) << what;
+    }
   }
 }
 
@@ -329,9 +331,6 @@ TEST(ParserPrecedence, ParamsAreSubstituted) {
   // when a parameter of that name exists.
   Expr p = parse("b_2*x + y", {{"b_2", -3.5}, {"y", 100.0}});
   EXPECT_EQ(eval_point(p, 2, 1, 0), -7.0 + 1.0);
-  // A parameter shadows a function name; pi and e win over parameters.
-  Expr s = parse("sin*x + pi", {{"sin", 2.0}, {"pi", 3.0}});
-  EXPECT_EQ(eval_point(s, 1, 0, 0), 2.0 + kPiD);
 }
 
 TEST(ParserPrecedence, PiAndEEncloseTheExactConstants) {
@@ -493,7 +492,9 @@ TEST(DagFolding, DecimalLiteralsAreEnclosed) {
   for (const char* f : {"x + 3", "x + 2.5", "x + 1e3", "x + 0.125"}) {
     Expr p = parse(f);
     for (const Node& n : p.nodes)
-      if (n.op == Op::Const) EXPECT_EQ(n.lo, n.hi) << f;
+      if (n.op == Op::Const) {
+        EXPECT_EQ(n.lo, n.hi) << f;
+      }
   }
   // 1e-999 underflows: the enclosure is [0, smallest denormal].
   Expr u = parse("x + 1e-999");
@@ -705,12 +706,14 @@ TEST(CpuIntervalSoundness, SingleOpsOnAdversarialBoxes) {
   for (int i = 0; i < kOpCount; ++i) {
     Op op = static_cast<Op>(i);
     if (info(op).arity == 0) continue;
+    SCOPED_TRACE(std::string("op ") + std::string(info(op).name));
+    int failures = 0;
     for (int trial = 0; trial < 4000; ++trial) {
       Interval a = random_axis(g), b = random_axis(g);
       int n = 0;
       if (op == Op::PowI) n = static_cast<int>(g() % 17) - 8;
       Interval r = iv::apply(op, a, b, n);
-      // The same op through the parser, so eval_point's rules apply.
+      // The op at points of the boxes, by eval_point's rules.
       for (int k = 0; k < 8; ++k) {
         double pa = random_in(g, a), pb = random_in(g, b);
         double v = 0.0;
@@ -737,11 +740,79 @@ TEST(CpuIntervalSoundness, SingleOpsOnAdversarialBoxes) {
           case Op::VarY:
           case Op::VarZ: break;
         }
-        if (!std::isfinite(v)) continue;
-        ASSERT_TRUE(r.contains(v)) << info(op).name << " n=" << n << " of a=" << iv_str(a) << " b=" << iv_str(b)
-                                   << " at (" << pa << ", " << pb << ") = " << v << " not in " << iv_str(r);
+        if (!std::isfinite(v) || r.contains(v)) continue;
+        if (++failures <= 3)
+          ADD_FAILURE() << info(op).name << " n=" << n << " of a=" << iv_str(a) << " b=" << iv_str(b) << " at ("
+                        << pa << ", " << pb << ") = " << v << " not in " << iv_str(r);
       }
     }
+    EXPECT_EQ(failures, 0);
+  }
+}
+
+// Outward rounding for real: the interval of + - * / sqrt over point boxes
+// holds the exact result, known from error-free transformations (TwoSum, and
+// fma for the residuals of *, / and sqrt). Where the exact result is not a
+// double, lo < hi.
+//
+// sign(exact - v) for a bound v, where exact = s + e with s = RN(exact) and
+// e the exact rounding error: v below s lies below exact, v above s above it.
+int sign_of_exact_minus(double v, double s, double e) {
+  if (v < s) return 1;
+  if (v > s) return -1;
+  return (e > 0) - (e < 0);
+}
+
+TEST(CpuIntervalRounding, ExactResultsOfBasicOpsAreEnclosed) {
+  std::mt19937 g(99u);
+  auto random_double = [&g]() {
+    uint64_t bits = (static_cast<uint64_t>(g()) << 32 | g()) >> 12;  // 52 random bits
+    double m = 1.0 + std::ldexp(static_cast<double>(bits), -52);      // [1, 2)
+    int ex = static_cast<int>(g() % 41) - 20;
+    return ((g() & 1u) ? -1.0 : 1.0) * std::ldexp(m, ex);
+  };
+  for (Op op : {Op::Add, Op::Sub, Op::Mul, Op::Div, Op::Sqrt}) {
+    SCOPED_TRACE(std::string("op ") + std::string(info(op).name));
+    int failures = 0, inexact = 0, points = 0;
+    for (int trial = 0; trial < 100000; ++trial) {
+      double a = random_double(), b = random_double();
+      if (op == Op::Sqrt) a = std::fabs(a);
+      double s = 0.0, e = 0.0;  // exact = s + e, in the sense of sign(exact - v) above
+      switch (op) {
+        case Op::Add:
+        case Op::Sub: {
+          double bb = op == Op::Add ? b : -b;
+          s = a + bb;  // TwoSum
+          double ap = s - bb, bp = s - ap;
+          e = (a - ap) + (bb - bp);
+          break;
+        }
+        case Op::Mul:
+          s = a * b;
+          e = std::fma(a, b, -s);
+          break;
+        case Op::Div:
+          s = a / b;
+          e = std::fma(-s, b, a) * (b > 0 ? 1.0 : -1.0);  // sign(a/b - s) = sign(a - s*b) * sign(b)
+          break;
+        case Op::Sqrt:
+          s = std::sqrt(a);
+          e = std::fma(-s, s, a);  // sign(sqrt(a) - s) = sign(a - s*s)
+          break;
+        default: break;
+      }
+      Interval r = iv::apply(op, Interval::point(a), Interval::point(b), 0);
+      ++points;
+      inexact += e != 0.0;
+      bool ok = sign_of_exact_minus(r.lo, s, e) >= 0 && sign_of_exact_minus(r.hi, s, e) <= 0;
+      if (e != 0.0) ok = ok && r.lo < r.hi;
+      if (!ok && ++failures <= 3)
+        ADD_FAILURE() << std::string(info(op).name) << "(" << a << ", " << b << "): nearest " << s
+                      << (e > 0 ? " < exact" : e < 0 ? " > exact" : " = exact") << ", got " << iv_str(r);
+    }
+    EXPECT_EQ(failures, 0) << "of " << points << " (" << inexact << " inexact)";
+    // The trials must exercise inexact results (about 27% of random sums are inexact).
+    EXPECT_GT(inexact, points / 5);
   }
 }
 

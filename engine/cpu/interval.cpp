@@ -1,5 +1,5 @@
-// CPU reference interval arithmetic (double, directed rounding). Built with
-// -frounding-math so the compiler keeps every operation where it is written.
+// CPU reference interval arithmetic (double, directed rounding with
+// fesetround; see rnd() for why -frounding-math alone is not enough).
 #include "cpu/interval.h"
 
 #include <cfenv>
@@ -12,80 +12,67 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPi = 3.14159265358979323846;
 
-// RAII: set the rounding mode, restore round-to-nearest on exit.
-struct Rounding {
-  explicit Rounding(int mode) { std::fesetround(mode); }
-  ~Rounding() { std::fesetround(FE_TONEAREST); }
-};
+// One IEEE operation in a directed rounding mode (+ - * / and 's' = sqrt,
+// all correctly rounded in any mode). The empty asm statements pin the
+// operands and the result between the mode switches: GCC does not order
+// floating point against fesetround even with -frounding-math (GCC bug
+// 34678), and without them it merged the rounded-down and rounded-up
+// quotients of 1/3 into one.
+template <char Opc>
+double rnd(int mode, double a, double b = 0.0) {
+  std::fesetround(mode);
+  asm volatile("" : "+x"(a), "+x"(b));
+  double r;
+  if constexpr (Opc == '+') r = a + b;
+  else if constexpr (Opc == '-') r = a - b;
+  else if constexpr (Opc == '*') r = a * b;
+  else if constexpr (Opc == '/') r = a / b;
+  else r = std::sqrt(a);
+  asm volatile("" : "+x"(r));
+  std::fesetround(FE_TONEAREST);
+  return r;
+}
+constexpr int kDown = FE_DOWNWARD, kUp = FE_UPWARD;
 
 // Widen a libm result by 2 ulps outward (glibc is within 1 ulp in round-to-nearest).
 double down2(double v) { return std::nextafter(std::nextafter(v, -kInf), -kInf); }
 double up2(double v) { return std::nextafter(std::nextafter(v, kInf), kInf); }
 
-// 0 * inf is 0 for interval end points: the interval [0,1]*[1,inf] is [0,inf].
-double prod(double a, double b) {
-  double p = a * b;
+// An end-point product rounded in `mode`; 0 * inf is 0 for interval end
+// points ([0,1] * [1,inf] = [0,inf]).
+double prod(int mode, double a, double b) {
+  double p = rnd<'*'>(mode, a, b);
   return std::isnan(p) ? 0.0 : p;
 }
 
-Interval add(Interval a, Interval b) {
-  Interval r;
-  { Rounding g(FE_DOWNWARD); r.lo = a.lo + b.lo; }
-  { Rounding g(FE_UPWARD); r.hi = a.hi + b.hi; }
-  return r;
-}
-Interval sub(Interval a, Interval b) {
-  Interval r;
-  { Rounding g(FE_DOWNWARD); r.lo = a.lo - b.hi; }
-  { Rounding g(FE_UPWARD); r.hi = a.hi - b.lo; }
-  return r;
-}
+Interval add(Interval a, Interval b) { return {rnd<'+'>(kDown, a.lo, b.lo), rnd<'+'>(kUp, a.hi, b.hi)}; }
+Interval sub(Interval a, Interval b) { return {rnd<'-'>(kDown, a.lo, b.hi), rnd<'-'>(kUp, a.hi, b.lo)}; }
 Interval mul(Interval a, Interval b) {
-  Interval r;
-  {
-    Rounding g(FE_DOWNWARD);
-    r.lo = std::fmin(std::fmin(prod(a.lo, b.lo), prod(a.lo, b.hi)),
-                     std::fmin(prod(a.hi, b.lo), prod(a.hi, b.hi)));
-  }
-  {
-    Rounding g(FE_UPWARD);
-    r.hi = std::fmax(std::fmax(prod(a.lo, b.lo), prod(a.lo, b.hi)),
-                     std::fmax(prod(a.hi, b.lo), prod(a.hi, b.hi)));
-  }
-  return r;
+  double lo = std::fmin(std::fmin(prod(kDown, a.lo, b.lo), prod(kDown, a.lo, b.hi)),
+                        std::fmin(prod(kDown, a.hi, b.lo), prod(kDown, a.hi, b.hi)));
+  double hi = std::fmax(std::fmax(prod(kUp, a.lo, b.lo), prod(kUp, a.lo, b.hi)),
+                        std::fmax(prod(kUp, a.hi, b.lo), prod(kUp, a.hi, b.hi)));
+  return {lo, hi};
 }
 Interval div(Interval a, Interval b) {
   if (b.lo == 0.0 && b.hi == 0.0) return Interval::empty();
   if (b.lo > 0.0 || b.hi < 0.0) {  // 0 not in b: the four quotients
-    Interval r;
-    {
-      Rounding g(FE_DOWNWARD);
-      r.lo = std::fmin(std::fmin(a.lo / b.lo, a.lo / b.hi), std::fmin(a.hi / b.lo, a.hi / b.hi));
-    }
-    {
-      Rounding g(FE_UPWARD);
-      r.hi = std::fmax(std::fmax(a.lo / b.lo, a.lo / b.hi), std::fmax(a.hi / b.lo, a.hi / b.hi));
-    }
-    return r;
+    double lo = std::fmin(std::fmin(rnd<'/'>(kDown, a.lo, b.lo), rnd<'/'>(kDown, a.lo, b.hi)),
+                          std::fmin(rnd<'/'>(kDown, a.hi, b.lo), rnd<'/'>(kDown, a.hi, b.hi)));
+    double hi = std::fmax(std::fmax(rnd<'/'>(kUp, a.lo, b.lo), rnd<'/'>(kUp, a.lo, b.hi)),
+                          std::fmax(rnd<'/'>(kUp, a.hi, b.lo), rnd<'/'>(kUp, a.hi, b.hi)));
+    return {lo, hi};
   }
   // b touches 0 at one end: 1/b is [1/b.hi, +inf] or [-inf, 1/b.lo].
-  if (b.lo == 0.0) {
-    Interval rb{0, kInf};
-    { Rounding g(FE_DOWNWARD); rb.lo = 1.0 / b.hi; }
-    return mul(a, rb);
-  }
-  if (b.hi == 0.0) {
-    Interval rb{-kInf, 0};
-    { Rounding g(FE_UPWARD); rb.hi = 1.0 / b.lo; }
-    return mul(a, rb);
-  }
+  if (b.lo == 0.0) return mul(a, {rnd<'/'>(kDown, 1.0, b.hi), kInf});
+  if (b.hi == 0.0) return mul(a, {-kInf, rnd<'/'>(kUp, 1.0, b.lo)});
   return {-kInf, kInf};  // 0 strictly inside b
 }
 
-// Integer power of a non-negative end point, rounded in the current direction.
-double pown_nonneg(double v, int n) {
+// Integer power of a non-negative end point, every product rounded in `mode`.
+double pown_nonneg(int mode, double v, int n) {
   double r = 1.0;
-  for (int i = 0; i < n; ++i) r *= v;
+  for (int i = 0; i < n; ++i) r = rnd<'*'>(mode, r, v);
   return r;
 }
 Interval powi(Interval a, int n) {
@@ -95,29 +82,19 @@ Interval powi(Interval a, int n) {
     double m = std::fmin(std::fabs(a.lo), std::fabs(a.hi));
     double M = std::fmax(std::fabs(a.lo), std::fabs(a.hi));
     if (a.lo <= 0.0 && a.hi >= 0.0) m = 0.0;
-    Interval r;
-    { Rounding g(FE_DOWNWARD); r.lo = pown_nonneg(m, n); }
-    { Rounding g(FE_UPWARD); r.hi = pown_nonneg(M, n); }
-    return r;
+    return {pown_nonneg(kDown, m, n), pown_nonneg(kUp, M, n)};
   }
   // Odd: monotone; (-v)^n = -(v^n), so round |v|^n the other way for negative ends.
   auto odd_pow = [n](double v, bool up) {
-    if (v >= 0.0) {
-      Rounding g(up ? FE_UPWARD : FE_DOWNWARD);
-      return pown_nonneg(v, n);
-    }
-    Rounding g(up ? FE_DOWNWARD : FE_UPWARD);
-    return -pown_nonneg(-v, n);
+    if (v >= 0.0) return pown_nonneg(up ? kUp : kDown, v, n);
+    return -pown_nonneg(up ? kDown : kUp, -v, n);
   };
   return {odd_pow(a.lo, false), odd_pow(a.hi, true)};
 }
 
 Interval sqrt_iv(Interval a) {
   if (a.hi < 0.0) return Interval::empty();
-  Interval r;
-  { Rounding g(FE_DOWNWARD); r.lo = std::sqrt(std::fmax(a.lo, 0.0)); }
-  { Rounding g(FE_UPWARD); r.hi = std::sqrt(a.hi); }
-  return r;
+  return {rnd<'s'>(kDown, std::fmax(a.lo, 0.0)), rnd<'s'>(kUp, a.hi)};
 }
 Interval exp_iv(Interval a) {
   return {std::fmax(0.0, down2(std::exp(a.lo))), up2(std::exp(a.hi))};
@@ -232,7 +209,7 @@ double eval_point(const Expr& e, double x, double y, double z) {
       case Op::Sub: r = a - b; break;
       case Op::Mul: r = a * b; break;
       case Op::Div: r = b == 0.0 ? nan : a / b; break;
-      case Op::PowI: r = std::pow(a, nd.n); break;
+      case Op::PowI: r = std::isnan(a) ? nan : std::pow(a, nd.n); break;  // pow(NaN, 0) would be 1
       case Op::Pow: r = a > 0.0 ? std::pow(a, b) : nan; break;
       case Op::Sqrt: r = a >= 0.0 ? std::sqrt(a) : nan; break;
       case Op::Exp: r = std::exp(a); break;
@@ -242,8 +219,9 @@ double eval_point(const Expr& e, double x, double y, double z) {
       case Op::Tan: r = std::tan(a); break;
       case Op::Atan: r = std::atan(a); break;
       case Op::Abs: r = std::fabs(a); break;
-      case Op::Min: r = std::fmin(a, b); break;
-      case Op::Max: r = std::fmax(a, b); break;
+      // fmin/fmax drop a NaN; an undefined argument must make F undefined.
+      case Op::Min: r = std::isnan(a) || std::isnan(b) ? nan : std::fmin(a, b); break;
+      case Op::Max: r = std::isnan(a) || std::isnan(b) ? nan : std::fmax(a, b); break;
     }
     v[i] = r;
   }
@@ -275,7 +253,9 @@ Gradient eval_gradient(const Expr& e, double x, double y, double z) {
         r = {q, (a.dx - q * b.dx) / b.v, (a.dy - q * b.dy) / b.v, (a.dz - q * b.dz) / b.v};
         break;
       }
-      case Op::PowI: r = scale(a, std::pow(a.v, nd.n), nd.n * std::pow(a.v, nd.n - 1)); break;
+      case Op::PowI:
+        r = std::isnan(a.v) ? D{nan, nan, nan, nan} : scale(a, std::pow(a.v, nd.n), nd.n * std::pow(a.v, nd.n - 1));
+        break;
       case Op::Pow: {
         double p = a.v > 0.0 ? std::pow(a.v, b.v) : nan, l = a.v > 0.0 ? std::log(a.v) : nan;
         // d(a^b) = a^b (b' log a + b a'/a)
@@ -299,8 +279,8 @@ Gradient eval_gradient(const Expr& e, double x, double y, double z) {
       }
       case Op::Atan: r = scale(a, std::atan(a.v), 1.0 / (1.0 + a.v * a.v)); break;
       case Op::Abs: r = scale(a, std::fabs(a.v), a.v < 0.0 ? -1.0 : 1.0); break;
-      case Op::Min: r = a.v <= b.v ? a : b; break;
-      case Op::Max: r = a.v >= b.v ? a : b; break;
+      case Op::Min: r = std::isnan(a.v) || std::isnan(b.v) ? D{nan, nan, nan, nan} : a.v <= b.v ? a : b; break;
+      case Op::Max: r = std::isnan(a.v) || std::isnan(b.v) ? D{nan, nan, nan, nan} : a.v >= b.v ? a : b; break;
     }
     v[i] = r;
   }
