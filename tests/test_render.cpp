@@ -1,8 +1,9 @@
 // The ray method's image against an independent reference: the torus
 // intersected analytically (sphere tracing its exact distance function in
-// double), pixel by pixel. Checks depth (1e-4 relative), normals, coverage
-// (exact except where the silhouette crosses the pixel), and the output
-// conventions (no NaN; Z = +inf exactly on misses).
+// double), pixel by pixel. Checks depth (1e-4 relative wherever both hit),
+// normals (1 degree where the pixel is fully covered away from the
+// silhouette), coverage (exact except where the silhouette crosses the
+// pixel), and the output conventions (no NaN; Z = +inf exactly on misses).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -77,12 +78,16 @@ Mismatch compare_to_torus(const Scene& scene, const Frame& f) {
           }
         }
       double ref_A = static_cast<double>(ref_hits) / (s * s);
-      bool crossed = silhouette_crosses(cam, i, j);
-      if (std::fabs(A - ref_A) > 1e-6 && !crossed) ++m.coverage;
-      if (ref_A == 1.0 && A == 1.0 && !crossed) {
+      bool same_coverage = std::fabs(A - ref_A) <= 1e-6;
+      // Only a pixel whose coverage differs needs the (costly) crossing test.
+      if (!same_coverage && !silhouette_crosses(cam, i, j)) ++m.coverage;
+      // Depth wherever both hit the same samples, silhouettes included.
+      if (same_coverage && ref_hits > 0) {
         double rel = std::fabs(Z - ref_z) / ref_z;
         m.worst_depth = std::max(m.worst_depth, rel);
         if (rel > 1e-4) ++m.depth;
+      }
+      if (ref_A == 1.0 && A == 1.0 && !silhouette_crosses(cam, i, j)) {
         glm::dvec3 n(f.normal[3 * k], f.normal[3 * k + 1], f.normal[3 * k + 2]);
         double deg = std::acos(std::clamp(glm::dot(n, ref_n), -1.0, 1.0)) * 180.0 / M_PI;
         m.worst_normal_deg = std::max(m.worst_normal_deg, deg);
@@ -109,9 +114,7 @@ void expect_matches_torus(Scene scene, const RenderOptions& ro = {}) {
 }
 
 TEST(RayRender, DefaultTorusMatchesTheAnalyticIntersection) {
-  Scene s = default_scene();
-  s.image.width = s.image.height = 160;
-  expect_matches_torus(s);
+  expect_matches_torus(default_scene());  // the default scene as `beamcast render` draws it: 512x512
 }
 
 TEST(RayRender, FourBeamsPerPixelCoverageMatches) {

@@ -47,10 +47,13 @@ void init_glslang() {
 }
 
 std::string numbered_context(const std::string& src, const std::string& log) {
-  // glslang reports "ERROR: 0:LINE: ..."; show the lines around the first one.
-  size_t p = log.find("ERROR: 0:");
+  // glslang reports "ERROR: NAME:LINE: ..."; show the lines around the first one.
+  size_t p = log.find("ERROR: ");
   if (p == std::string::npos) return {};
-  int line = std::atoi(log.c_str() + p + 9);
+  size_t colon = log.find(':', p + 7);
+  if (colon == std::string::npos) return {};
+  int line = std::atoi(log.c_str() + colon + 1);
+  if (line <= 0) return {};
   std::istringstream in(src);
   std::string l, out;
   for (int i = 1; std::getline(in, l); ++i)

@@ -1,0 +1,108 @@
+// Code generation and run-time compilation: the assembled shader holds only
+// the library sections a formula uses (and what they need), constants are
+// enclosed exactly, the SPIR-V cache is used and survives corruption, and a
+// compile error names its line.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "codegen/compiler.h"
+#include "codegen/glsl.h"
+#include "util/error.h"
+
+namespace beamcast {
+namespace {
+
+bool has(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
+
+std::string ray_shader(const char* f) {
+  return assemble_shader(parse(f), "ray/ray.comp", {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, {});
+}
+
+TEST(Codegen, ShaderHoldsOnlyTheOpsTheFormulaUses) {
+  std::string s = ray_shader("x*y + z");
+  for (const char* used : {"vec2 i_mul(", "vec2 i_add(", "float p_mul(", "vec4 g_add("}) EXPECT_TRUE(has(s, used)) << used;
+  for (const char* unused : {"i_sin(", "i_log(", "i_div(", "i_powi(", "p_sqrt(", "g_exp(", "iv_sincos("})
+    EXPECT_FALSE(has(s, unused)) << unused << " is in a shader that does not use it";
+}
+
+TEST(Codegen, SectionsPullInWhatTheyNeed) {
+  std::string s = ray_shader("tan(x) + y^-2 + pow(z, 0.5)");
+  // tan needs the trig helpers and div; a negative power needs div; pow needs exp, log, mul.
+  for (const char* need : {"vec2 i_tan(", "vec2 iv_sincos(", "vec2 i_div(", "vec2 i_exp(", "vec2 i_log(", "vec2 i_powi("})
+    EXPECT_TRUE(has(s, need)) << need;
+  EXPECT_FALSE(has(s, "vec2 i_sin(")) << "tan needs the trig helpers, not i_sin";
+}
+
+TEST(Codegen, LibrarySectionsClosure) {
+  const std::string lib =
+      "//@section common\nC\n//@section a needs b\nA\n//@section b needs c\nB\n//@section c\nCC\n//@section d\nD\n";
+  EXPECT_EQ(library_sections(lib, {"a"}), "C\nA\nB\nCC\n");
+  EXPECT_EQ(library_sections(lib, {"d"}), "C\nD\n");
+}
+
+TEST(Codegen, IntervalConstantsEncloseTheDecimalValue) {
+  std::string body = generate_evaluator(parse("x + 0.1"), Evaluator::Interval);
+  // The constant is emitted as vec2(uintBitsToFloat(LO), uintBitsToFloat(HI)).
+  size_t p = body.find("vec2(uintBitsToFloat(0x");
+  ASSERT_NE(p, std::string::npos) << body;
+  unsigned lo_bits = std::strtoul(body.c_str() + p + 23, nullptr, 16);
+  size_t q = body.find("uintBitsToFloat(0x", p + 25);
+  unsigned hi_bits = std::strtoul(body.c_str() + q + 18, nullptr, 16);
+  float lo, hi;
+  std::memcpy(&lo, &lo_bits, 4);
+  std::memcpy(&hi, &hi_bits, 4);
+  EXPECT_LT(static_cast<double>(lo), 0.1);
+  EXPECT_GT(static_cast<double>(hi), 0.1);
+  EXPECT_EQ(std::nextafter(lo, 1.0f), hi) << "adjacent floats";
+}
+
+class CompilerCache : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("bc-cache-test-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir_);
+    setenv("BEAMCAST_CACHE_DIR", dir_.c_str(), 1);
+  }
+  void TearDown() override {
+    unsetenv("BEAMCAST_CACHE_DIR");
+    std::filesystem::remove_all(dir_);
+  }
+  std::filesystem::path dir_;
+};
+
+TEST_F(CompilerCache, SecondCompileReadsTheCacheAndCorruptionIsIgnored) {
+  std::string src = ray_shader("x^2 + y^2 + z^2 - 1");
+  CompileResult a = compile_compute(src, "t.comp");
+  EXPECT_FALSE(a.from_cache);
+  ASSERT_GT(a.spirv.size(), 5u);
+  EXPECT_EQ(a.spirv[0], 0x07230203u);
+  CompileResult b = compile_compute(src, "t.comp");
+  EXPECT_TRUE(b.from_cache);
+  EXPECT_EQ(a.spirv, b.spirv);
+  // Corrupt every cached file: the next compile must notice and recompile.
+  for (const auto& f : std::filesystem::recursive_directory_iterator(dir_))
+    if (f.is_regular_file()) std::ofstream(f.path(), std::ios::binary) << "garbage!";
+  CompileResult c = compile_compute(src, "t.comp");
+  EXPECT_FALSE(c.from_cache);
+  EXPECT_EQ(a.spirv, c.spirv);
+}
+
+TEST(Compiler, ErrorsNameTheLine) {
+  try {
+    compile_compute("#version 450\nlayout(local_size_x = 1) in;\nvoid main() {\n  float v = ;\n}\n", "broken.comp");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::Compile);
+    EXPECT_TRUE(has(e.what(), "broken.comp")) << e.what();
+    EXPECT_TRUE(has(e.what(), "4 >   float v = ;")) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace beamcast
