@@ -36,7 +36,7 @@ int cmd_render(int argc, char** argv) {
   scene.image.beams_per_pixel = a.get_int("--bpp", scene.image.beams_per_pixel);
   validate_scene(scene);
   RenderOptions ro;
-  ro.method = method_by_name(a.get("--method").value_or("ray"));
+  ro.method = method_by_name(a.get("--method").value_or("beam"));
   std::string widen = a.get("--widen").value_or("fast");
   if (widen != "fast" && widen != "exact") throw Error(ErrorKind::Usage, "--widen expects fast or exact");
   ro.widen_exact = widen == "exact";

@@ -97,7 +97,13 @@ Mismatch compare_to_torus(const Scene& scene, const Frame& f) {
   return m;
 }
 
-void expect_matches_torus(Scene scene, const RenderOptions& ro = {}) {
+RenderOptions ray_method() {
+  RenderOptions ro;
+  ro.method = Method::Ray;
+  return ro;
+}
+
+void expect_matches_torus(Scene scene, const RenderOptions& ro = ray_method()) {
   Renderer renderer(test::device(), scene, ro);
   RenderResult r = renderer.render(scene);
   Mismatch m = compare_to_torus(scene, r.frame);
@@ -137,7 +143,7 @@ TEST(RayRender, OrthographicCameraMatches) {
 TEST(RayRender, ExactWideningGivesTheSameImage) {
   Scene s = default_scene();
   s.image.width = s.image.height = 64;
-  RenderOptions exact;
+  RenderOptions exact = ray_method();
   exact.widen_exact = true;
   expect_matches_torus(s, exact);
 }
@@ -145,7 +151,7 @@ TEST(RayRender, ExactWideningGivesTheSameImage) {
 TEST(RayRender, ChangingTheCameraNeedsNoRecompile) {
   Scene s = default_scene();
   s.image.width = s.image.height = 64;
-  Renderer renderer(test::device(), s);
+  Renderer renderer(test::device(), s, ray_method());
   renderer.render(s);
   s.camera.eye = {2.5, -2.0, 1.0};
   s.image.width = 80;  // a new size reallocates the pixel buffer

@@ -92,6 +92,22 @@ std::string const_value(const Node& n, Evaluator w) {
   return "";
 }
 
+// Replaces each line `#include "PATH"` with the embedded shaders/PATH (once).
+std::string expand_includes(std::string_view text, std::set<std::string>& seen) {
+  std::string out;
+  std::istringstream in{std::string(text)};
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("#include \"", 0) == 0) {
+      std::string path = line.substr(10, line.find('"', 10) - 10);
+      if (seen.insert(path).second) out += expand_includes(embedded::source(path), seen);
+      continue;
+    }
+    out += line + "\n";
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string generate_evaluator(const Expr& e, Evaluator w) {
@@ -192,7 +208,8 @@ std::string assemble_shader(const Expr& e, const std::string& pass, const std::v
   for (Evaluator w : evaluators)
     if (w != Evaluator::Interval) os << library_sections(std::string(embedded::source(lib_of(w))), ops);
   for (Evaluator w : evaluators) os << generate_evaluator(e, w);
-  os << embedded::source(pass);
+  std::set<std::string> seen;
+  os << expand_includes(embedded::source(pass), seen);
   return os.str();
 }
 

@@ -1,8 +1,10 @@
-// Host side of the per-pixel methods: fills the frame parameters from the
-// camera (render/camera.h), dispatches the pass over the image, reads the
-// pixels and counters back into a Frame and RenderStats.
+// The renderer: fills the frame parameters from the camera
+// (render/camera.h), records the method's passes (the per-pixel ray pass, or
+// the beam caster's grids, render/beam.cpp), and reads the pixels and
+// counters back into a Frame and RenderStats.
 #include "render/renderer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -16,11 +18,13 @@
 namespace beamcast {
 
 Method method_by_name(const std::string& name) {
+  if (name == "beam") return Method::Beam;
   if (name == "ray") return Method::Ray;
-  throw Error(ErrorKind::Usage, "unknown method '" + name + "' (known: ray)");
+  throw Error(ErrorKind::Usage, "unknown method '" + name + "' (known: beam, ray)");
 }
 const char* method_name(Method m) {
   switch (m) {
+    case Method::Beam: return "beam";
     case Method::Ray: return "ray";
   }
   return "?";
@@ -31,15 +35,20 @@ Renderer::Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptio
   auto t0 = std::chrono::steady_clock::now();
   ShaderOptions so;
   so.widen_exact = opts.widen_exact;
-  std::string src = assemble_shader(expr_, "ray/ray.comp",
-                                    {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, so);
-  CompileResult spv = compile_compute(src, "ray.comp");
-  from_cache_ = spv.from_cache;
-  kernel_ = std::make_unique<vk::Kernel>(
-      ctx, spv.spirv,
-      std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                    VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-      method_name(opts.method));
+  if (opts.method == Method::Ray) {
+    std::string src = assemble_shader(expr_, "ray/ray.comp",
+                                      {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, so);
+    CompileResult spv = compile_compute(src, "ray.comp");
+    from_cache_ = spv.from_cache;
+    ray_ = std::make_unique<vk::Kernel>(
+        ctx, spv.spirv,
+        std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                      VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+        "ray");
+  } else {
+    beam_ = std::make_unique<BeamScheduler>(ctx, expr_, so, opts.beam);
+    from_cache_ = beam_->from_cache();
+  }
   params_ = std::make_unique<vk::Buffer>(ctx, sizeof(gpu::FrameParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
   counters_ = std::make_unique<vk::Buffer>(ctx, gpu::kCounterCount * sizeof(uint32_t),
                                            VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
@@ -59,7 +68,7 @@ RenderResult Renderer::render(const Scene& scene) {
                                       " MiB buffer, more than this device's storage buffer limit");
   if (!pixels_ || pixels_->size() != bytes) {
     pixels_ = std::make_unique<vk::Buffer>(ctx_, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-    kernel_->bind({params_.get(), pixels_.get(), counters_.get()});
+    if (ray_) ray_->bind({params_.get(), pixels_.get(), counters_.get()});
   }
 
   CameraFrame cam = make_camera(scene);
@@ -79,11 +88,25 @@ RenderResult Renderer::render(const Scene& scene) {
   fp.light = v4(glm::normalize(a3(scene.shading.light)), 0.0);
   uint32_t side = scene.image.beams_per_pixel == 4 ? 2u : 1u;
   fp.size = glm::uvec4(W, H, side, 24);
-  fp.tol = gpu::vec4(static_cast<float>(opts_.depth_tol), static_cast<float>(opts_.budget), 0.0f, 0.0f);
+  // View depths of the scene box: every point of it lies between the depths
+  // of its nearest and farthest corners (rounded outward for float).
+  double wmin = INFINITY, wmax = -INFINITY;
+  for (int c = 0; c < 8; ++c) {
+    glm::dvec3 corner(bounds_[c & 1], bounds_[2 + ((c >> 1) & 1)], bounds_[4 + ((c >> 2) & 1)]);
+    double w = glm::dot(corner - cam.eye, cam.f);
+    wmin = std::min(wmin, w);
+    wmax = std::max(wmax, w);
+  }
+  wmin = std::max(wmin - 1e-6 * std::fabs(wmin), cam.near);
+  wmax = wmax + 1e-6 * std::fabs(wmax) + 1e-30;
+  fp.tol = gpu::vec4(static_cast<float>(opts_.depth_tol), static_cast<float>(opts_.budget),
+                     static_cast<float>(wmin), static_cast<float>(wmax));
+  fp.beam = gpu::vec4(opts_.beam.precision, opts_.beam.window, 0.0f, 0.0f);
 
   vk::Recorder rec(ctx_);
   rec.fill(*counters_, 0);
-  rec.dispatch(*kernel_, {static_cast<uint32_t>(W), static_cast<uint32_t>(H), 1});
+  if (ray_) rec.dispatch(*ray_, {static_cast<uint32_t>(W), static_cast<uint32_t>(H), 1});
+  else beam_->record(rec, *params_, *pixels_, *counters_, static_cast<uint32_t>(W), static_cast<uint32_t>(H), side);
   RenderResult r;
   r.stats.passes = rec.submit_and_wait();
   r.stats.device_ms = rec.total_device_ms();
@@ -117,8 +140,10 @@ RenderResult Renderer::render(const Scene& scene) {
   s.singular = c[gpu::kCounterSingular];
   s.compile_ms = compile_ms_;
   s.spirv_from_cache = from_cache_;
-  s.beams_per_level = {static_cast<uint64_t>(n) * side * side};
-  s.device_memory_bytes = pixels_->size() + params_->size() + counters_->size();
+  s.overflows = c[gpu::kCounterOverflow];
+  s.beams_per_level = beam_ ? beam_->beams_per_level(c) : std::vector<uint64_t>{static_cast<uint64_t>(n) * side * side};
+  if (beam_) s.interval_evals_per_level = beam_->evals_per_level(c);
+  s.device_memory_bytes = pixels_->size() + params_->size() + counters_->size() + (beam_ ? beam_->memory_bytes() : 0);
   s.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
@@ -143,8 +168,11 @@ std::string to_json(const RenderStats& s) {
      << ",\n  \"spirv_from_cache\": " << (s.spirv_from_cache ? "true" : "false")
      << ",\n  \"interval_evals\": " << s.interval_evals << ",\n  \"point_evals\": " << s.point_evals
      << ",\n  \"undecided\": " << s.undecided << ",\n  \"singular_normals\": " << s.singular
+     << ",\n  \"queue_overflows\": " << s.overflows
      << ",\n  \"device_memory_bytes\": " << s.device_memory_bytes << ",\n  \"beams_per_level\": [";
   for (size_t i = 0; i < s.beams_per_level.size(); ++i) os << (i ? ", " : "") << s.beams_per_level[i];
+  os << "],\n  \"interval_evals_per_level\": [";
+  for (size_t i = 0; i < s.interval_evals_per_level.size(); ++i) os << (i ? ", " : "") << s.interval_evals_per_level[i];
   os << "],\n  \"passes\": [";
   for (size_t i = 0; i < s.passes.size(); ++i)
     os << (i ? ", " : "") << "{\"name\": " << json_str(s.passes[i].name) << ", \"device_ms\": " << s.passes[i].device_ms

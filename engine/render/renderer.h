@@ -7,17 +7,19 @@
 
 #include "expr/expr.h"
 #include "image/image_io.h"
+#include "render/beam.h"
 #include "scene/scene.h"
 #include "vk/compute.h"
 
 namespace beamcast {
 
-enum class Method { Ray };
+enum class Method { Beam, Ray };
 Method method_by_name(const std::string& name);  // throws Usage
 const char* method_name(Method m);
 
 struct RenderOptions {
-  Method method = Method::Ray;
+  Method method = Method::Beam;
+  BeamOptions beam;  // --method beam's knobs
   bool widen_exact = false;  // exact next-float widening instead of the cheaper sound one
   // Leaf extent of the depth search relative to depth: 2^-16 keeps the depth
   // error of a tangent (no sign change) leaf below 1e-5, 10x under the 1e-4
@@ -33,9 +35,10 @@ struct RenderStats {
   int width = 0, height = 0, beams_per_pixel = 1;
   double device_ms = 0.0, wall_ms = 0.0, compile_ms = 0.0;
   bool spirv_from_cache = false;
-  uint64_t interval_evals = 0, point_evals = 0, undecided = 0, singular = 0;
+  uint64_t interval_evals = 0, point_evals = 0, undecided = 0, singular = 0, overflows = 0;
   std::vector<vk::PassTime> passes;
   std::vector<uint64_t> beams_per_level;
+  std::vector<uint64_t> interval_evals_per_level;  // beam: per grid (the rest is shading)
   uint64_t device_memory_bytes = 0;
 };
 std::string to_json(const RenderStats& s);
@@ -61,7 +64,8 @@ class Renderer {
   std::array<double, 6> bounds_;
   double compile_ms_ = 0.0;
   bool from_cache_ = false;
-  std::unique_ptr<vk::Kernel> kernel_;
+  std::unique_ptr<vk::Kernel> ray_;        // --method ray
+  std::unique_ptr<BeamScheduler> beam_;    // --method beam
   std::unique_ptr<vk::Buffer> params_, pixels_, counters_;
 };
 

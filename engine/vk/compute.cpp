@@ -53,8 +53,12 @@ std::array<uint32_t, 3> local_size_of(const std::vector<uint32_t>& spv) {
 }  // namespace
 
 Kernel::Kernel(const Context& ctx, const std::vector<uint32_t>& spirv, std::vector<VkDescriptorType> bindings,
-               std::string name)
-    : device_(ctx.device()), name_(std::move(name)), types_(std::move(bindings)), local_(local_size_of(spirv)) {
+               std::string name, uint32_t push_bytes)
+    : device_(ctx.device()),
+      name_(std::move(name)),
+      push_bytes_(push_bytes),
+      types_(std::move(bindings)),
+      local_(local_size_of(spirv)) {
   std::vector<VkDescriptorSetLayoutBinding> lb;
   for (uint32_t i = 0; i < types_.size(); ++i)
     lb.push_back({i, types_[i], 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
@@ -68,6 +72,11 @@ Kernel::Kernel(const Context& ctx, const std::vector<uint32_t>& spirv, std::vect
   VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
   pli.setLayoutCount = 1;
   pli.pSetLayouts = &sl;
+  VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes};
+  if (push_bytes > 0) {
+    pli.pushConstantRangeCount = 1;
+    pli.pPushConstantRanges = &range;
+  }
   VkPipelineLayout pl;
   check(vkCreatePipelineLayout(device_, &pli, nullptr, &pl), "vkCreatePipelineLayout");
   layout_ = PipelineLayoutHandle(device_, pl);
@@ -176,15 +185,32 @@ void Recorder::fill(const Buffer& b, uint32_t value) {
   barrier();
 }
 
-void Recorder::dispatch(const Kernel& k, std::array<uint32_t, 3> threads) {
+uint32_t Recorder::begin_pass(const Kernel& k, const std::string& label) {
   begin();
   if (names_.size() >= kMaxPasses) throw Error(ErrorKind::Internal, "too many passes in one submission");
   uint32_t q = static_cast<uint32_t>(names_.size());
-  names_.push_back(k.name());
+  names_.push_back(label.empty() ? k.name() : label);
   if (queries_.get()) vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_.get(), 2 * q);
+  return q;
+}
+
+void Recorder::end_pass(uint32_t q) {
+  if (queries_.get()) vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_.get(), 2 * q + 1);
+  barrier();
+}
+
+void Recorder::bind(const Kernel& k, const void* push) {
   vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.pipeline());
   VkDescriptorSet set = k.set();
   vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.layout(), 0, 1, &set, 0, nullptr);
+  if ((push != nullptr) != (k.push_bytes() > 0))
+    throw Error(ErrorKind::Internal, k.name() + ": push constants given " + (push ? "but not declared" : "are missing"));
+  if (push) vkCmdPushConstants(cmd_, k.layout(), VK_SHADER_STAGE_COMPUTE_BIT, 0, k.push_bytes(), push);
+}
+
+void Recorder::dispatch(const Kernel& k, std::array<uint32_t, 3> threads, const void* push, const std::string& label) {
+  uint32_t q = begin_pass(k, label);
+  bind(k, push);
   auto local = k.local_size();
   std::array<uint32_t, 3> groups;
   for (int i = 0; i < 3; ++i) {
@@ -194,8 +220,15 @@ void Recorder::dispatch(const Kernel& k, std::array<uint32_t, 3> threads) {
                                            " workgroups exceed the device limit in dimension " + std::to_string(i));
   }
   if (groups[0] && groups[1] && groups[2]) vkCmdDispatch(cmd_, groups[0], groups[1], groups[2]);
-  if (queries_.get()) vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_.get(), 2 * q + 1);
-  barrier();
+  end_pass(q);
+}
+
+void Recorder::dispatch_indirect(const Kernel& k, const Buffer& args, VkDeviceSize offset, const void* push,
+                                 const std::string& label) {
+  uint32_t q = begin_pass(k, label);
+  bind(k, push);
+  vkCmdDispatchIndirect(cmd_, args.get(), offset);
+  end_pass(q);
 }
 
 std::vector<PassTime> Recorder::submit_and_wait() {

@@ -35,8 +35,9 @@ class Buffer {
 // A compute pipeline whose bindings 0..n-1 of set 0 have the given types.
 class Kernel {
  public:
+  // `push_bytes`: size of the push-constant block (0: none).
   Kernel(const Context& ctx, const std::vector<uint32_t>& spirv, std::vector<VkDescriptorType> bindings,
-         std::string name);
+         std::string name, uint32_t push_bytes = 0);
   // Points binding i at buffers[i] (whole range).
   void bind(const std::vector<const Buffer*>& buffers);
   const std::string& name() const { return name_; }
@@ -44,10 +45,12 @@ class Kernel {
   VkPipeline pipeline() const { return pipeline_.get(); }
   VkPipelineLayout layout() const { return layout_.get(); }
   VkDescriptorSet set() const { return set_; }
+  uint32_t push_bytes() const { return push_bytes_; }
 
  private:
   VkDevice device_;
   std::string name_;
+  uint32_t push_bytes_ = 0;
   std::vector<VkDescriptorType> types_;
   std::array<uint32_t, 3> local_{1, 1, 1};
   SetLayoutHandle set_layout_;
@@ -76,7 +79,12 @@ class Recorder {
   void fill(const Buffer& b, uint32_t value);  // vkCmdFillBuffer, then a barrier
   // Dispatches enough groups to cover `threads` invocations, timed, then a
   // barrier so the next pass and the host see the results.
-  void dispatch(const Kernel& k, std::array<uint32_t, 3> threads);
+  void dispatch(const Kernel& k, std::array<uint32_t, 3> threads, const void* push = nullptr,
+                const std::string& label = {});
+  // Dispatches the group counts the device wrote at `offset` of `args`
+  // (VkDispatchIndirectCommand), timed, then a barrier.
+  void dispatch_indirect(const Kernel& k, const Buffer& args, VkDeviceSize offset, const void* push = nullptr,
+                         const std::string& label = {});
   // Submits, waits, reads the timestamps; throws on failure or validation messages.
   std::vector<PassTime> submit_and_wait();
   // Device time from the first to the last timestamp of the submission.
@@ -84,6 +92,9 @@ class Recorder {
 
  private:
   void barrier();
+  void bind(const Kernel& k, const void* push);
+  uint32_t begin_pass(const Kernel& k, const std::string& label);
+  void end_pass(uint32_t q);
   const Context& ctx_;
   VkCommandBuffer cmd_ = VK_NULL_HANDLE;
   QueryPoolHandle queries_;

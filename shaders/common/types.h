@@ -27,7 +27,13 @@ BC_CONST kCounterIntervalEvals = 0;
 BC_CONST kCounterPointEvals = 1;
 BC_CONST kCounterUndecided = 2;  // searches that ran out of budget
 BC_CONST kCounterSingular = 3;   // hits whose gradient vanished (fallback normal)
-BC_CONST kCounterCount = 4;
+BC_CONST kCounterOverflow = 4;   // beams that found no room in the next queue
+BC_CONST kCounterQueue = 8;      // + level: beams pushed into the queue of that level
+// Grids of the beam caster: 16-sample tiles refine to 1 sample in 5 levels;
+// 16 slots leave room for 2^15-sample tiles.
+BC_CONST kMaxBeamLevels = 16;
+BC_CONST kCounterLevelEvals = kCounterQueue + kMaxBeamLevels;  // + level: interval evaluations of that grid
+BC_CONST kCounterCount = kCounterLevelEvals + kMaxBeamLevels;
 
 // Per-frame parameters of a render pass (uniform buffer).
 struct FrameParams {
@@ -41,7 +47,20 @@ struct FrameParams {
   vec4 background;  // xyz: background colour (linear)
   vec4 light;       // xyz: unit direction towards the light
   uvec4 size;       // x: width, y: height, z: samples per pixel side (1 or 2), w: max level
-  vec4 tol;         // x: leaf depth extent relative to depth; y: search budget (nodes)
+  vec4 tol;         // x: leaf depth extent relative to depth; y: search budget (nodes);
+                    // z, w: smallest and largest view depth of the scene box's corners
+  vec4 beam;        // x: precision-limit factor (a piece is small when its depth extent
+                    //    is at most x times the beam's width there); y: centre-ray window
+};
+
+// Push constants of one beam-casting pass (shaders/beam/cast.comp, args.comp).
+struct BeamPass {
+  uvec4 level;  // x: level (0 = the first grid), y: beam side in samples,
+                // z: 1 on the first grid (beams come from the tile grid, not a queue),
+                // w: 1 on the last grid (beams are one sample: write the samples buffer)
+  uvec4 queue;  // x: offset of the input queue, y: offset of the output queue,
+                // z: capacity of each queue, w: first-grid tiles per row
+  uvec4 grid;   // x: first-grid tile count, y, z: sample grid width, height (pixels * side)
 };
 
 // Parameters of the evaluation pass (`beamcast eval`, property tests).

@@ -1,0 +1,128 @@
+// Beam casting on successive grids (DESIGN.md §1; the slides' "spatial
+// subdivision" and "casting step").
+//
+// Theory. The first grid casts large beams (tiles of `tile` pixels); each
+// either proves its frustum empty (background, done) or finds the nearest
+// piece of its frustum that may hold surface. A beam that found a piece is
+// split 2x2 for the next grid, and each child searches from the piece's near
+// end. Grids halve the beam side down to one sample (a pixel, or a quarter
+// pixel with 4 beams per pixel). Regions far from the surface are discarded
+// by large beams; only beams near the surface get small (image-space
+// adaptation). The last grid's pieces go to the shading pass.
+//
+// Practice. The whole frame is one command buffer recorded here: no read-back
+// between grids. Each grid reads its beams from one half of a ping-pong queue
+// and appends its children to the other; a one-invocation pass turns the
+// appended count into the next grid's indirect dispatch arguments, clamped to
+// the queue's capacity. The capacity is the number of cells of the finest
+// grid (sized from the image at run time), which bounds every grid, so the
+// queue cannot overflow; should it anyway, a child's samples get its parent's
+// piece (a coarser, still conservative answer) and the stats count it.
+// Expensive, long-lived: the three pipelines (per formula). Per image size:
+// the queue, samples and argument buffers and the descriptor sets. Per frame:
+// the frame parameters and the recorded command buffer.
+#include "render/beam.h"
+
+#include <chrono>
+
+#include "codegen/compiler.h"
+#include "render/gpu_types.h"
+
+namespace beamcast {
+
+namespace {
+constexpr VkDescriptorType kU = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, kS = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+}  // namespace
+
+BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const ShaderOptions& so, const BeamOptions& bo)
+    : ctx_(ctx), opts_(bo) {
+  if (bo.tile == 0 || (bo.tile & (bo.tile - 1)) != 0 || bo.tile > 1024)
+    throw Error(ErrorKind::Usage, "beam tile size must be a power of two from 1 to 1024, got " + std::to_string(bo.tile));
+  if (!(bo.precision > 0.0f) || !(bo.window >= 0.0f))
+    throw Error(ErrorKind::Usage, "beam precision must be > 0 and window >= 0");
+  auto t0 = std::chrono::steady_clock::now();
+  auto build = [&](const char* pass, std::vector<Evaluator> evs, std::vector<VkDescriptorType> bindings,
+                   const char* name) {
+    CompileResult spv = compile_compute(assemble_shader(e, pass, evs, so), pass);
+    from_cache_ = from_cache_ && spv.from_cache;
+    return std::make_unique<vk::Kernel>(ctx, spv.spirv, std::move(bindings), name,
+                                        static_cast<uint32_t>(sizeof(gpu::BeamPass)));
+  };
+  cast_ = build("beam/cast.comp", {Evaluator::Interval}, {kU, kS, kS, kS}, "cast");
+  args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args");
+  CompileResult spv = compile_compute(
+      assemble_shader(e, "beam/shade.comp", {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, so),
+      "beam/shade.comp");
+  from_cache_ = from_cache_ && spv.from_cache;
+  shade_ = std::make_unique<vk::Kernel>(ctx, spv.spirv, std::vector<VkDescriptorType>{kU, kS, kS, kS}, "shade");
+  args_ = std::make_unique<vk::Buffer>(ctx, gpu::kMaxBeamLevels * sizeof(glm::uvec4),
+                                       VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT);
+  compile_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+BeamScheduler::~BeamScheduler() = default;
+
+void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk::Buffer& pixels,
+                           const vk::Buffer& counters, uint32_t width, uint32_t height, uint32_t spp) {
+  const uint32_t ws = width * spp, hs = height * spp;  // the sample grid
+  const uint32_t tile = opts_.tile * spp;              // first-grid beam side, in samples
+  uint32_t levels = 1;
+  while ((tile >> (levels - 1)) > 1) ++levels;
+  if (levels > gpu::kMaxBeamLevels) throw Error(ErrorKind::Usage, "beam tile too large");
+  const uint32_t tiles_x = (ws + tile - 1) / tile, tiles_y = (hs + tile - 1) / tile;
+  const uint32_t capacity = ws * hs;  // cells of the finest grid: bounds every grid
+
+  // Per image size: the queue (two halves) and one piece per sample.
+  if (!queue_ || capacity != capacity_) {
+    VkDeviceSize qbytes = 2ull * capacity * sizeof(glm::uvec2);
+    if (qbytes > ctx_.limits().maxStorageBufferRange)
+      throw Error(ErrorKind::Usage, "image too large for this device's storage buffers (" +
+                                        std::to_string(qbytes >> 20) + " MiB beam queue)");
+    queue_ = std::make_unique<vk::Buffer>(ctx_, qbytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    samples_ = std::make_unique<vk::Buffer>(ctx_, capacity * sizeof(glm::vec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    capacity_ = capacity;
+    bound_params_ = nullptr;
+  }
+  if (bound_params_ != &params || bound_pixels_ != &pixels || bound_counters_ != &counters) {
+    cast_->bind({&params, queue_.get(), &counters, samples_.get()});
+    args_kernel_->bind({&counters, args_.get()});
+    shade_->bind({&params, &pixels, &counters, samples_.get()});
+    bound_params_ = &params;
+    bound_pixels_ = &pixels;
+    bound_counters_ = &counters;
+  }
+  levels_ = levels;
+  tiles_ = tiles_x * tiles_y;
+
+  constexpr uint32_t kNoPiece = 0xbf800000u;  // -1.0f: "no piece found" in the samples buffer
+  rec.fill(*samples_, kNoPiece);
+  for (uint32_t l = 0; l < levels; ++l) {
+    gpu::BeamPass bp{};
+    bp.level = glm::uvec4(l, tile >> l, l == 0 ? 1u : 0u, l + 1 == levels ? 1u : 0u);
+    bp.queue = glm::uvec4((l % 2) * capacity, ((l + 1) % 2) * capacity, capacity, tiles_x);
+    bp.grid = glm::uvec4(tiles_, ws, hs, 0);
+    std::string label = "cast " + std::to_string(tile >> l) + (spp > 1 ? " samples" : " px");
+    if (l == 0) rec.dispatch(*cast_, {tiles_, 1, 1}, &bp, label);
+    else rec.dispatch_indirect(*cast_, *args_, l * sizeof(glm::uvec4), &bp, label);
+    if (l + 1 < levels) rec.dispatch(*args_kernel_, {1, 1, 1}, &bp, "args");
+  }
+  rec.dispatch(*shade_, {width, height, 1}, nullptr, "shade");
+}
+
+std::vector<uint64_t> BeamScheduler::beams_per_level(const uint32_t* counters) const {
+  std::vector<uint64_t> out{tiles_};
+  for (uint32_t l = 1; l < levels_; ++l) out.push_back(counters[gpu::kCounterQueue + l]);
+  return out;
+}
+
+std::vector<uint64_t> BeamScheduler::evals_per_level(const uint32_t* counters) const {
+  std::vector<uint64_t> out;
+  for (uint32_t l = 0; l < levels_; ++l) out.push_back(counters[gpu::kCounterLevelEvals + l]);
+  return out;
+}
+
+uint64_t BeamScheduler::memory_bytes() const {
+  return (queue_ ? queue_->size() + samples_->size() : 0) + args_->size();
+}
+
+}  // namespace beamcast

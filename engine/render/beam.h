@@ -1,0 +1,53 @@
+// The beam caster's scheduler on the host (`--method beam`).
+#pragma once
+#include <memory>
+#include <vector>
+
+#include "codegen/glsl.h"
+#include "vk/compute.h"
+
+namespace beamcast {
+
+struct BeamOptions {
+  // Side of the first grid's beams, in pixels (a power of two). 16 measured
+  // fastest on lavapipe for the gallery at 512^2 (`beamcast bench` compares).
+  uint32_t tile = 16;
+  // A piece is small when its depth extent is at most this many times the
+  // beam's width at that depth (DESIGN.md §1 "precision limit").
+  float precision = 1.0f;
+  // The last level's centre ray looks for the root up to this many piece
+  // depths past the piece (a thinner feature gets the piece's middle).
+  float window = 4.0f;
+};
+
+class BeamScheduler {
+ public:
+  BeamScheduler(const vk::Context& ctx, const Expr& e, const ShaderOptions& so, const BeamOptions& bo);
+  ~BeamScheduler();
+
+  // Records one frame: the successive grids of beams, then shading, into
+  // `rec`. `params` (FrameParams), `pixels` (Pixel per pixel) and `counters`
+  // are the renderer's; the queues and samples are sized here from the image.
+  void record(vk::Recorder& rec, const vk::Buffer& params, const vk::Buffer& pixels, const vk::Buffer& counters,
+              uint32_t width, uint32_t height, uint32_t samples_per_side);
+  // Beams cast on each grid, from the counters after the frame.
+  std::vector<uint64_t> beams_per_level(const uint32_t* counters) const;
+  std::vector<uint64_t> evals_per_level(const uint32_t* counters) const;
+  uint64_t memory_bytes() const;
+  double compile_ms() const { return compile_ms_; }
+  bool from_cache() const { return from_cache_; }
+  const BeamOptions& options() const { return opts_; }
+
+ private:
+  const vk::Context& ctx_;
+  BeamOptions opts_;
+  double compile_ms_ = 0.0;
+  bool from_cache_ = true;
+  std::unique_ptr<vk::Kernel> cast_, args_kernel_, shade_;
+  std::unique_ptr<vk::Buffer> queue_, samples_, args_;
+  // The frame the buffers and descriptor sets are set up for.
+  uint32_t levels_ = 0, tiles_ = 0, capacity_ = 0;
+  const vk::Buffer *bound_params_ = nullptr, *bound_pixels_ = nullptr, *bound_counters_ = nullptr;
+};
+
+}  // namespace beamcast

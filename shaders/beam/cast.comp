@@ -1,0 +1,156 @@
+// One grid of the beam caster (DESIGN.md §1, the slides' "casting step"):
+// one invocation per beam. A beam is a square of the sample grid, `side`
+// samples wide (a sample is a pixel, or a quarter pixel with 4 beams per
+// pixel), and a depth range; its frustum piece is boxed by the interval
+// extension of the inverse projection, clipped to the scene box, and
+// discarded when F's interval over that box excludes 0 (root containment).
+//
+// Theory. Along depth, [w0, w1] is the root of a binary tree of pieces,
+// nearer half first. The depth-first search keeps its whole state in the
+// heap-numbered node n (root 1, children 2n, 2n+1): descend n <- 2n when a
+// piece passes the test and is not yet small; after a rejected piece strip the
+// trailing 1-bits of n and add one; the search ends when that carries back to
+// the root. A piece is small at the beam's precision limit: its depth extent
+// is at most `precision` times the beam's width at that depth, since
+// bisecting further in depth no longer tightens the world box. The first
+// small piece that passes is the beam's approximation of the surface.
+// A beam that found a piece pushes its four 2x2 children into the next
+// grid's queue, each to search from the piece's near end (everything nearer
+// was proven empty for the parent, so for the children). A child's surface
+// is most likely inside its parent's piece, so a child searches segments of
+// growing length from there: the parent piece's length, then doubling, each
+// segment one tree of the depth-first search; on the last grid
+// (one-sample beams) it writes the piece to the samples buffer for shading.
+// Children of one beam are pushed together, so neighbouring beams share a
+// subgroup (divergence costs per 8-lane subgroup on lavapipe).
+layout(local_size_x = kLocalSize1D) in;
+layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
+layout(std430, set = 0, binding = 1) buffer Q { uvec2 queue[]; };    // two halves, ping-pong
+layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
+layout(std430, set = 0, binding = 3) buffer S { vec2 samples[]; };   // found piece per sample; x < 0: none
+layout(push_constant) uniform P { BeamPass bp; };
+
+// 24 levels keep node offsets exact in float (as in ray_search.glsl).
+const uint kMaxLevel = 24u;
+
+uint g_interval_evals = 0u;
+
+// F over the frustum piece of normalised rectangle SX x SY and depths W, or
+// the empty interval where the piece lies outside the scene box.
+vec2 f_on_piece(vec2 SX, vec2 SY, vec2 W) {
+  float ka = fp.forward.w * fp.right.w, k = fp.forward.w;
+  vec3 e = fp.eye.xyz, f = fp.forward.xyz, r = fp.right.xyz, u = fp.up.xyz;
+  vec2 X, Y, Z;
+  if (fp.eye.w == 0.0) {  // perspective: E + w * (f + sx*k*a*r + sy*k*u)
+    X = i_add(vec2(e.x), i_mul(W, i_add(vec2(f.x), i_add(i_mul(SX, vec2(ka * r.x)), i_mul(SY, vec2(k * u.x))))));
+    Y = i_add(vec2(e.y), i_mul(W, i_add(vec2(f.y), i_add(i_mul(SX, vec2(ka * r.y)), i_mul(SY, vec2(k * u.y))))));
+    Z = i_add(vec2(e.z), i_mul(W, i_add(vec2(f.z), i_add(i_mul(SX, vec2(ka * r.z)), i_mul(SY, vec2(k * u.z))))));
+  } else {  // orthographic: E + sx*(h/2)*a*r + sy*(h/2)*u + w*f
+    X = i_add(i_add(vec2(e.x), i_mul(W, vec2(f.x))), i_add(i_mul(SX, vec2(ka * r.x)), i_mul(SY, vec2(k * u.x))));
+    Y = i_add(i_add(vec2(e.y), i_mul(W, vec2(f.y))), i_add(i_mul(SX, vec2(ka * r.y)), i_mul(SY, vec2(k * u.y))));
+    Z = i_add(i_add(vec2(e.z), i_mul(W, vec2(f.z))), i_add(i_mul(SX, vec2(ka * r.z)), i_mul(SY, vec2(k * u.z))));
+  }
+  // Clip to the scene box: points outside are never surface.
+  X = vec2(max(X.x, fp.box_lo.x), min(X.y, fp.box_hi.x));
+  Y = vec2(max(Y.x, fp.box_lo.y), min(Y.y, fp.box_hi.y));
+  Z = vec2(max(Z.x, fp.box_lo.z), min(Z.y, fp.box_hi.z));
+  if (X.x > X.y || Y.x > Y.y || Z.x > Z.y) return IV_EMPTY;
+  g_interval_evals++;
+  return bc_f_interval(X, Y, Z);
+}
+
+// Marks every sample of a square of the sample grid with a found piece: the
+// fallback for a child with no room in the next queue (a coarser, still
+// conservative answer; counted as an overflow).
+void write_samples(uvec2 origin, uint side, vec2 piece) {
+  for (uint y = origin.y; y < min(origin.y + side, bp.grid.z); ++y)
+    for (uint x = origin.x; x < min(origin.x + side, bp.grid.y); ++x) samples[y * bp.grid.y + x] = piece;
+}
+
+void main() {
+  uint i = gl_GlobalInvocationID.x;
+  uint count = bp.level.z == 1u ? bp.grid.x : min(counters[kCounterQueue + bp.level.x], bp.queue.z);
+  if (i >= count) return;
+  uvec2 cell;
+  float w_start = fp.up.w;  // near
+  if (bp.level.z == 1u) {
+    cell = uvec2(i % bp.queue.w, i / bp.queue.w);
+  } else {
+    uvec2 q = queue[bp.queue.x + i];
+    cell = uvec2(q.x & 0xffffu, q.x >> 16);
+    w_start = uintBitsToFloat(q.y);
+  }
+  uint side = bp.level.y;
+  // The beam's rectangle in normalised coordinates, rounded outward so it
+  // holds every sample ray of its pixels.
+  float spp = float(fp.size.z);  // samples per pixel side
+  vec2 p0 = vec2(cell * side) / spp, p1 = vec2((cell + 1u) * side) / spp;
+  vec2 size = vec2(fp.size.xy);
+  vec2 SX = vec2(dn(2.0 * p0.x / size.x - 1.0), up(2.0 * p1.x / size.x - 1.0));
+  vec2 SY = vec2(dn(1.0 - 2.0 * p1.y / size.y), up(1.0 - 2.0 * p0.y / size.y));
+  // Its width at depth w: w * slope (perspective) or slope (orthographic).
+  float slope = max((SX.y - SX.x) * fp.forward.w * fp.right.w, (SY.y - SY.x) * fp.forward.w);
+  bool ortho = fp.eye.w != 0.0;
+
+  float w0 = max(w_start, fp.tol.z), w1 = fp.tol.w;
+  // First segment: the whole range on the first grid; for a child, its
+  // parent's piece (twice the child's precision-limit extent at w0).
+  float seg_len = bp.level.z == 1u ? w1 - w0 : 2.0 * fp.beam.x * (ortho ? slope : slope * max(w0, 0.0));
+  vec2 piece = vec2(-1.0);
+  uint budget = uint(fp.tol.y), iter = 0u;
+  for (float lo = w0; lo < w1 && piece.x < 0.0; lo += seg_len, seg_len *= 2.0) {
+    float span = min(seg_len, w1 - lo);
+    uint n = 1u;
+    for (;; ++iter) {
+      uint level = uint(findMSB(n));
+      float w = span * exp2(-float(level));
+      float wa = lo + float(n - (1u << level)) * w, wb = wa + w;
+      if (iter >= budget) {  // out of budget: undecided, conservatively found
+        atomicAdd(counters[kCounterUndecided], 1u);
+        piece = vec2(wa, w1);
+        break;
+      }
+      vec2 f = f_on_piece(SX, SY, vec2(dn(wa), up(wb)));
+      if (!iv_is_empty(f) && iv_has_zero(f)) {
+        float width = ortho ? slope : slope * max(wa, 0.0);
+        if (w <= fp.beam.x * width || level >= kMaxLevel) {
+          piece = vec2(wa, wb);
+          break;
+        }
+        n = 2u * n;  // descend, nearer half first
+        continue;
+      }
+      n = (n >> uint(findLSB(~n))) + 1u;  // strip trailing 1-bits, add one
+      if (n == 1u) break;                 // carried past the root: this segment is empty
+    }
+    // Segments must not shrink below the precision limit (w0 may be ~0).
+    seg_len = max(seg_len, span);
+  }
+  if (g_interval_evals > 0u) {
+    atomicAdd(counters[kCounterIntervalEvals], g_interval_evals);
+    atomicAdd(counters[kCounterLevelEvals + bp.level.x], g_interval_evals);
+  }
+  if (piece.x < 0.0) return;  // background
+
+  if (bp.level.w == 1u) {  // last grid: one-sample beams
+    samples[cell.y * bp.grid.y + cell.x] = piece;
+    return;
+  }
+  // Push the children that lie in the image, together.
+  uint child_side = side / 2u;
+  uvec2 kids[4];
+  uint nk = 0u;
+  for (uint c = 0u; c < 4u; ++c) {
+    uvec2 k = 2u * cell + uvec2(c & 1u, c >> 1);
+    if (k.x * child_side < bp.grid.y && k.y * child_side < bp.grid.z) kids[nk++] = k;
+  }
+  uint base = atomicAdd(counters[kCounterQueue + bp.level.x + 1u], nk);
+  for (uint c = 0u; c < nk; ++c) {
+    if (base + c < bp.queue.z) {
+      queue[bp.queue.y + base + c] = uvec2(kids[c].x | (kids[c].y << 16), floatBitsToUint(piece.x));
+    } else {
+      atomicAdd(counters[kCounterOverflow], 1u);
+      write_samples(kids[c] * child_side, child_side, piece);
+    }
+  }
+}
