@@ -53,7 +53,9 @@ int cmd_render(int argc, char** argv) {
   if (auto exr = a.get("--exr")) write_exr(r.frame, *exr);
   if (auto st = a.get("--stats")) {
     std::filesystem::path p(*st);
-    if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
+    std::error_code ec;
+    if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path(), ec);
+    if (ec) throw Error(ErrorKind::Io, *st + ": cannot create its folder: " + ec.message());
     std::ofstream out(*st);
     out << to_json(r.stats);
     if (!out) throw Error(ErrorKind::Io, *st + ": could not write the statistics");

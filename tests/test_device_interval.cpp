@@ -2,7 +2,9 @@
 // every surface of DESIGN.md §5, random boxes with adversarial end points and
 // random points inside; the exact F(p) (enclosed by the CPU reference with
 // directed rounding in double) must lie in the device's F(box). Zero
-// violations allowed, in both widening modes.
+// violations allowed, in both widening modes, for the natural interval
+// extension and for the mean-value form (which also checks the interval
+// gradient it is built from).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -74,7 +76,7 @@ const Case kCases[] = {
 };
 
 constexpr int kBoxes = 4096;       // per case and widening mode
-constexpr int kPointsPerBox = 8;   // total pairs: 36 cases * 2 modes * 32768 = 2.4M
+constexpr int kPointsPerBox = 8;   // total pairs: 36 cases * 4 modes * 32768 = 4.7M
 static_assert(sizeof(kCases) / sizeof(kCases[0]) * 2 * kBoxes * kPointsPerBox >= 1000000,
               "the suite must check at least 10^6 (box, point) pairs");
 
@@ -108,15 +110,16 @@ float inside(std::mt19937& rng, float lo, float hi) {
   return std::fmin(std::fmax(p, lo), hi);
 }
 
-class DeviceSoundness : public ::testing::TestWithParam<std::tuple<int, bool>> {};
+// (case, exact widening, mean-value form)
+class DeviceSoundness : public ::testing::TestWithParam<std::tuple<int, bool, bool>> {};
 
 TEST_P(DeviceSoundness, ExactValueLiesInTheDeviceInterval) {
   const Case& c = kCases[std::get<0>(GetParam())];
-  bool exact = std::get<1>(GetParam());
+  bool exact = std::get<1>(GetParam()), mean_value = std::get<2>(GetParam());
   Expr e = parse(c.formula);
   ShaderOptions so;
   so.widen_exact = exact;
-  DeviceEvaluator ev(test::device(), e, Evaluator::Interval, so);
+  DeviceEvaluator ev(test::device(), e, mean_value ? Evaluator::IntervalGradient : Evaluator::Interval, so);
 
   std::mt19937 rng(12345u + static_cast<unsigned>(std::get<0>(GetParam())));
   std::vector<Box> boxes(kBoxes);
@@ -149,6 +152,7 @@ TEST_P(DeviceSoundness, ExactValueLiesInTheDeviceInterval) {
   }
   RecordProperty("pairs", static_cast<int>(pairs));
   EXPECT_EQ(violations, 0) << c.name << " (" << c.formula << ", widen " << (exact ? "exact" : "fast")
+                           << (mean_value ? ", mean-value form" : "")
                            << "): " << violations << " of " << pairs << " pairs; first: " << first;
   EXPECT_GT(defined, pairs / 4) << "too few points inside the domain to test " << c.name;
   test::expect_no_validation();
@@ -156,10 +160,10 @@ TEST_P(DeviceSoundness, ExactValueLiesInTheDeviceInterval) {
 
 INSTANTIATE_TEST_SUITE_P(AllOpsAndSurfaces, DeviceSoundness,
                          ::testing::Combine(::testing::Range(0, static_cast<int>(std::size(kCases))),
-                                            ::testing::Bool()),
+                                            ::testing::Bool(), ::testing::Bool()),
                          [](const auto& p) {
                            return std::string(kCases[std::get<0>(p.param)].name) +
-                                  (std::get<1>(p.param) ? "_exact" : "_fast");
+                                  (std::get<1>(p.param) ? "_exact" : "_fast") + (std::get<2>(p.param) ? "_mvf" : "");
                          });
 
 // Tightness: sound is not enough, the enclosure must be close to the range.

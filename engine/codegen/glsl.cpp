@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <algorithm>
 #include <set>
 #include <sstream>
 
@@ -50,6 +51,7 @@ const char* type_of(Evaluator w) {
     case Evaluator::Interval: return "vec2";
     case Evaluator::Point: return "float";
     case Evaluator::Gradient: return "vec4";
+    case Evaluator::IntervalGradient: return "IG";
   }
   return "";
 }
@@ -58,6 +60,7 @@ const char* prefix_of(Evaluator w) {
     case Evaluator::Interval: return "i_";
     case Evaluator::Point: return "p_";
     case Evaluator::Gradient: return "g_";
+    case Evaluator::IntervalGradient: return "ig_";
   }
   return "";
 }
@@ -66,6 +69,7 @@ const char* lib_of(Evaluator w) {
     case Evaluator::Interval: return "lib/interval.glsl";
     case Evaluator::Point: return "lib/point.glsl";
     case Evaluator::Gradient: return "lib/gradient.glsl";
+    case Evaluator::IntervalGradient: return "lib/interval_gradient.glsl";
   }
   return "";
 }
@@ -79,6 +83,10 @@ std::string leaf_value(const Node& n, Evaluator w) {
       return std::string("vec4(p.") + var + (n.op == Op::VarX ? ", 1.0, 0.0, 0.0)"
                                             : n.op == Op::VarY ? ", 0.0, 1.0, 0.0)"
                                                                : ", 0.0, 0.0, 1.0)");
+    case Evaluator::IntervalGradient:
+      return n.op == Op::VarX ? "IG(X, vec2(1.0), vec2(0.0), vec2(0.0))"
+             : n.op == Op::VarY ? "IG(Y, vec2(0.0), vec2(1.0), vec2(0.0))"
+                                : "IG(Z, vec2(0.0), vec2(0.0), vec2(1.0))";
   }
   return "";
 }
@@ -88,6 +96,8 @@ std::string const_value(const Node& n, Evaluator w) {
     case Evaluator::Interval: return "vec2(" + float_lit(float_down(n.lo)) + ", " + float_lit(float_up(n.hi)) + ")";
     case Evaluator::Point: return float_lit(static_cast<float>(0.5 * (n.lo + n.hi)));
     case Evaluator::Gradient: return "vec4(" + float_lit(static_cast<float>(0.5 * (n.lo + n.hi))) + ", 0.0, 0.0, 0.0)";
+    case Evaluator::IntervalGradient:
+      return "IG(" + const_value(n, Evaluator::Interval) + ", vec2(0.0), vec2(0.0), vec2(0.0))";
   }
   return "";
 }
@@ -114,11 +124,13 @@ std::string generate_evaluator(const Expr& e, Evaluator w) {
   std::ostringstream os;
   const char* T = type_of(w);
   const char* P = prefix_of(w);
-  const char* fn = w == Evaluator::Interval ? "bc_f_interval(vec2 X, vec2 Y, vec2 Z)"
-                   : w == Evaluator::Point  ? "bc_f_point(vec3 p)"
-                                            : "bc_f_gradient(vec3 p)";
+  const char* fn = w == Evaluator::Interval           ? "bc_f_interval(vec2 X, vec2 Y, vec2 Z)"
+                   : w == Evaluator::IntervalGradient ? "bc_f_interval_gradient(vec2 X, vec2 Y, vec2 Z)"
+                   : w == Evaluator::Point            ? "bc_f_point(vec3 p)"
+                                                      : "bc_f_gradient(vec3 p)";
+  const bool interval = w == Evaluator::Interval || w == Evaluator::IntervalGradient;
   os << "// Generated from: " << e.formula << "\n" << T << " " << fn << " {\n";
-  if (w == Evaluator::Interval) os << "  bc_empty = false;\n";
+  if (interval) os << "  bc_empty = false;\n";
   for (size_t i = 0; i < e.nodes.size(); ++i) {
     const Node& n = e.nodes[i];
     os << "  " << T << " v" << i << " = ";
@@ -149,17 +161,20 @@ std::string generate_evaluator(const Expr& e, Evaluator w) {
   }
   if (w == Evaluator::Interval)
     os << "  return bc_empty ? IV_EMPTY : v" << e.root << ";\n}\n";
+  else if (w == Evaluator::IntervalGradient)  // the caller reads bc_empty
+    os << "  return v" << e.root << ";\n}\n";
   else
     os << "  return v" << e.root << ";\n}\n";
   return os.str();
 }
 
-std::string library_sections(const std::string& lib, const std::vector<std::string>& ops) {
-  // Split into sections: "//@section NAME [needs A B]".
-  struct Section {
-    std::string name, text;
-    std::vector<std::string> needs;
-  };
+namespace {
+struct Section {
+  std::string name, text;
+  std::vector<std::string> needs;
+};
+// Splits a library into sections: "//@section NAME [needs A B]".
+std::vector<Section> split_sections(const std::string& lib) {
   std::vector<Section> sections;
   std::istringstream in(lib);
   std::string line;
@@ -176,7 +191,9 @@ std::string library_sections(const std::string& lib, const std::vector<std::stri
       sections.back().text += line + "\n";
     }
   }
-  // Close over the "needs" relation.
+  return sections;
+}
+std::set<std::string> closure(const std::vector<Section>& sections, const std::vector<std::string>& ops) {
   std::set<std::string> want(ops.begin(), ops.end());
   want.insert("common");
   for (bool grew = true; grew;) {
@@ -185,6 +202,18 @@ std::string library_sections(const std::string& lib, const std::vector<std::stri
       if (want.count(s.name))
         for (const std::string& n : s.needs) grew |= want.insert(n).second;
   }
+  return want;
+}
+}  // namespace
+
+std::vector<std::string> library_closure(const std::string& lib, const std::vector<std::string>& ops) {
+  std::set<std::string> want = closure(split_sections(lib), ops);
+  return {want.begin(), want.end()};
+}
+
+std::string library_sections(const std::string& lib, const std::vector<std::string>& ops) {
+  std::vector<Section> sections = split_sections(lib);
+  std::set<std::string> want = closure(sections, ops);
   std::string out;
   for (const Section& s : sections)
     if (want.count(s.name)) out += s.text;
@@ -203,8 +232,16 @@ std::string assemble_shader(const Expr& e, const std::string& pass, const std::v
   os << "#define BC_WIDEN_EXACT " << (opts.widen_exact ? 1 : 0) << "\n";
   for (const auto& [k, v] : opts.defines) os << "#define " << k << " " << v << "\n";
   os << embedded::source("common/types.h") << "\n";
-  // The interval library is always present: passes use its helpers.
-  os << library_sections(std::string(embedded::source(lib_of(Evaluator::Interval))), ops);
+  // The interval library is always present: passes use its helpers, and the
+  // interval-gradient library (and the mean-value form) is built on it.
+  std::vector<std::string> iv_ops = ops;
+  bool ig = std::find(evaluators.begin(), evaluators.end(), Evaluator::IntervalGradient) != evaluators.end();
+  if (ig) {
+    for (const std::string& n : library_closure(std::string(embedded::source(lib_of(Evaluator::IntervalGradient))), ops))
+      iv_ops.push_back(n);
+    iv_ops.emplace_back("sub");  // the mean-value form's B - m
+  }
+  os << library_sections(std::string(embedded::source(lib_of(Evaluator::Interval))), iv_ops);
   for (Evaluator w : evaluators)
     if (w != Evaluator::Interval) os << library_sections(std::string(embedded::source(lib_of(w))), ops);
   for (Evaluator w : evaluators) os << generate_evaluator(e, w);

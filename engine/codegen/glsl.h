@@ -2,6 +2,8 @@
 //   vec2  bc_f_interval(vec2 X, vec2 Y, vec2 Z)   enclosure over a box
 //   float bc_f_point(vec3 p)                      value at a point
 //   vec4  bc_f_gradient(vec3 p)                   (value, dF/dx, dF/dy, dF/dz)
+//   IG    bc_f_interval_gradient(vec2 X, Y, Z)    value and gradient enclosures over a box
+//                                                 (for the mean-value form, shaders/common/mvf.glsl)
 // and assembles a compute shader from fragments: the version and defines, the
 // shared header (shaders/common/types.h), the op library sections the formula
 // uses (shaders/lib/*.glsl), the generated evaluators, and the pass's main.
@@ -13,7 +15,7 @@
 
 namespace beamcast {
 
-enum class Evaluator { Interval, Point, Gradient };
+enum class Evaluator { Interval, Point, Gradient, IntervalGradient };
 
 struct ShaderOptions {
   bool widen_exact = false;  // BC_WIDEN_EXACT: exact next-float widening, else the cheaper one
@@ -31,5 +33,7 @@ std::string assemble_shader(const Expr& e, const std::string& pass, const std::v
 
 // The library sections that `ops` need, in file order (exposed for tests).
 std::string library_sections(const std::string& lib_text, const std::vector<std::string>& ops);
+// The names of those sections (the closure of `ops` under "needs").
+std::vector<std::string> library_closure(const std::string& lib_text, const std::vector<std::string>& ops);
 
 }  // namespace beamcast

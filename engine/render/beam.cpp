@@ -48,7 +48,7 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     return std::make_unique<vk::Kernel>(ctx, spv.spirv, std::move(bindings), name,
                                         static_cast<uint32_t>(sizeof(gpu::BeamPass)));
   };
-  cast_ = build("beam/cast.comp", {Evaluator::Interval}, {kU, kS, kS, kS}, "cast");
+  cast_ = build("beam/cast.comp", {Evaluator::Interval, Evaluator::IntervalGradient}, {kU, kS, kS, kS}, "cast");
   args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args");
   CompileResult spv = compile_compute(
       assemble_shader(e, "beam/shade.comp", {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, so),

@@ -16,8 +16,12 @@ struct BeamOptions {
   // beam's width at that depth (DESIGN.md §1 "precision limit").
   float precision = 1.0f;
   // The last level's centre ray looks for the root up to this many piece
-  // depths past the piece (a thinner feature gets the piece's middle).
-  float window = 4.0f;
+  // depths past the piece (a thinner feature gets the piece's middle). At
+  // grazing incidence the surface's depth varies across a pixel by many
+  // piece depths: 32 covers the torus rim at 512^2 (4 left 3.8k pixels short).
+  float window = 32.0f;
+  // Confirm pieces with the mean-value form (tighter near the surface).
+  bool mean_value = true;
 };
 
 class BeamScheduler {

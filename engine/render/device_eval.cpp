@@ -14,8 +14,18 @@ DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluato
   if (throughput && which != Evaluator::Interval) throw Error(ErrorKind::Internal, "throughput mode is interval only");
   auto t0 = std::chrono::steady_clock::now();
   ShaderOptions o = opts;
-  o.defines.emplace_back("BC_EVAL_MODE", throughput ? "3" : std::to_string(static_cast<int>(which)));
-  std::string src = assemble_shader(e, "eval/eval.comp", {which}, o);
+  // Modes of shaders/eval/eval.comp; the interval-gradient evaluator is
+  // exercised through the mean-value form it serves (mode 4).
+  const char* mode = throughput                               ? "3"
+                     : which == Evaluator::IntervalGradient   ? "4"
+                     : which == Evaluator::Gradient           ? "2"
+                     : which == Evaluator::Point              ? "1"
+                                                              : "0";
+  o.defines.emplace_back("BC_EVAL_MODE", mode);
+  std::vector<Evaluator> evs = which == Evaluator::IntervalGradient
+                                   ? std::vector<Evaluator>{Evaluator::Interval, Evaluator::IntervalGradient}
+                                   : std::vector<Evaluator>{which};
+  std::string src = assemble_shader(e, "eval/eval.comp", evs, o);
   CompileResult spv = compile_compute(src, "eval.comp");
   from_cache_ = spv.from_cache;
   kernel_ = std::make_unique<vk::Kernel>(
@@ -53,7 +63,8 @@ void DeviceEvaluator::run(const std::vector<glm::vec4>& in, uint32_t count, std:
 }
 
 std::vector<glm::vec2> DeviceEvaluator::intervals(const std::vector<Box>& boxes) {
-  if (which_ != Evaluator::Interval) throw Error(ErrorKind::Internal, "not an interval evaluator");
+  if (which_ != Evaluator::Interval && which_ != Evaluator::IntervalGradient)
+    throw Error(ErrorKind::Internal, "not an interval evaluator");
   std::vector<glm::vec4> in;
   in.reserve(2 * boxes.size());
   for (const Box& b : boxes) {

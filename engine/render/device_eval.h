@@ -25,6 +25,7 @@ class DeviceEvaluator {
                   bool throughput = false);
   ~DeviceEvaluator();
   // Interval mode: (lo, hi) per box; an empty enclosure is (+inf, -inf).
+  // With Evaluator::IntervalGradient: the mean-value form's enclosure.
   std::vector<glm::vec2> intervals(const std::vector<Box>& boxes);
   // Point mode: F(p); gradient mode: (F, dF/dx, dF/dy, dF/dz).
   std::vector<float> points(const std::vector<glm::vec3>& pts);

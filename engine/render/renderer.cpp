@@ -101,7 +101,7 @@ RenderResult Renderer::render(const Scene& scene) {
   wmax = wmax + 1e-6 * std::fabs(wmax) + 1e-30;
   fp.tol = gpu::vec4(static_cast<float>(opts_.depth_tol), static_cast<float>(opts_.budget),
                      static_cast<float>(wmin), static_cast<float>(wmax));
-  fp.beam = gpu::vec4(opts_.beam.precision, opts_.beam.window, 0.0f, 0.0f);
+  fp.beam = gpu::vec4(opts_.beam.precision, opts_.beam.window, opts_.beam.mean_value ? 1.0f : 0.0f, 0.0f);
 
   vk::Recorder rec(ctx_);
   rec.fill(*counters_, 0);
@@ -136,6 +136,7 @@ RenderResult Renderer::render(const Scene& scene) {
   s.beams_per_pixel = scene.image.beams_per_pixel;
   s.interval_evals = c[gpu::kCounterIntervalEvals];
   s.point_evals = c[gpu::kCounterPointEvals];
+  s.mean_value_evals = c[gpu::kCounterMeanValueEvals];
   s.undecided = c[gpu::kCounterUndecided];
   s.singular = c[gpu::kCounterSingular];
   s.compile_ms = compile_ms_;
@@ -166,7 +167,8 @@ std::string to_json(const RenderStats& s) {
      << ",\n  \"beams_per_pixel\": " << s.beams_per_pixel << ",\n  \"device_ms\": " << s.device_ms
      << ",\n  \"wall_ms\": " << s.wall_ms << ",\n  \"compile_ms\": " << s.compile_ms
      << ",\n  \"spirv_from_cache\": " << (s.spirv_from_cache ? "true" : "false")
-     << ",\n  \"interval_evals\": " << s.interval_evals << ",\n  \"point_evals\": " << s.point_evals
+     << ",\n  \"interval_evals\": " << s.interval_evals << ",\n  \"mean_value_evals\": " << s.mean_value_evals
+     << ",\n  \"point_evals\": " << s.point_evals
      << ",\n  \"undecided\": " << s.undecided << ",\n  \"singular_normals\": " << s.singular
      << ",\n  \"queue_overflows\": " << s.overflows
      << ",\n  \"device_memory_bytes\": " << s.device_memory_bytes << ",\n  \"beams_per_level\": [";

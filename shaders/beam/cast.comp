@@ -14,6 +14,11 @@
 // is at most `precision` times the beam's width at that depth, since
 // bisecting further in depth no longer tightens the world box. The first
 // small piece that passes is the beam's approximation of the surface.
+// A piece the natural interval extension keeps is confirmed with the
+// mean-value form (shaders/common/mvf.glsl), whose excess shrinks with the
+// square of the box: without it a one-pixel beam's piece can pass 20-30
+// piece lengths in front of the surface, fattening silhouettes and leaving
+// the depth to a long search.
 // A beam that found a piece pushes its four 2x2 children into the next
 // grid's queue, each to search from the piece's near end (everything nearer
 // was proven empty for the parent, so for the children). A child's surface
@@ -33,14 +38,14 @@ layout(push_constant) uniform P { BeamPass bp; };
 // 24 levels keep node offsets exact in float (as in ray_search.glsl).
 const uint kMaxLevel = 24u;
 
-uint g_interval_evals = 0u;
+#include "common/mvf.glsl"
 
-// F over the frustum piece of normalised rectangle SX x SY and depths W, or
-// the empty interval where the piece lies outside the scene box.
-vec2 f_on_piece(vec2 SX, vec2 SY, vec2 W) {
+uint g_interval_evals = 0u, g_mean_value_evals = 0u;
+
+// World position of beam coordinates (sx, sy, w), as an interval box.
+void unproject(vec2 SX, vec2 SY, vec2 W, out vec2 X, out vec2 Y, out vec2 Z) {
   float ka = fp.forward.w * fp.right.w, k = fp.forward.w;
   vec3 e = fp.eye.xyz, f = fp.forward.xyz, r = fp.right.xyz, u = fp.up.xyz;
-  vec2 X, Y, Z;
   if (fp.eye.w == 0.0) {  // perspective: E + w * (f + sx*k*a*r + sy*k*u)
     X = i_add(vec2(e.x), i_mul(W, i_add(vec2(f.x), i_add(i_mul(SX, vec2(ka * r.x)), i_mul(SY, vec2(k * u.x))))));
     Y = i_add(vec2(e.y), i_mul(W, i_add(vec2(f.y), i_add(i_mul(SX, vec2(ka * r.y)), i_mul(SY, vec2(k * u.y))))));
@@ -50,13 +55,70 @@ vec2 f_on_piece(vec2 SX, vec2 SY, vec2 W) {
     Y = i_add(i_add(vec2(e.y), i_mul(W, vec2(f.y))), i_add(i_mul(SX, vec2(ka * r.y)), i_mul(SY, vec2(k * u.y))));
     Z = i_add(i_add(vec2(e.z), i_mul(W, vec2(f.z))), i_add(i_mul(SX, vec2(ka * r.z)), i_mul(SY, vec2(k * u.z))));
   }
+}
+
+vec2 iv_dot(vec2 ax, vec2 ay, vec2 az, vec3 v) {
+  return i_add(i_add(i_mul(ax, vec2(v.x)), i_mul(ay, vec2(v.y))), i_mul(az, vec2(v.z)));
+}
+
+// The mean-value form of G = F o P^-1 in the beam's own coordinates: with
+// grad F over the piece's world box B, G's partial derivatives are
+// dG/dw = grad F . d(sx, sy) (perspective; f orthographic), dG/dsx =
+// grad F . r * k*a*w (k*a orthographic), dG/dsy = grad F . u * k*w (k), and
+//   G(S) is inside G(m) + dG/dw (W - m_w) + dG/dsx (SX - m_sx) + dG/dsy (SY - m_sy).
+// The widths are the beam's (a sample by a sample by the piece's depth), not
+// the world box's, which for a slanted beam is several times wider.
+vec2 mean_value_in_beam(vec2 SX, vec2 SY, vec2 W, IG g) {
+  float ka = fp.forward.w * fp.right.w, k = fp.forward.w;
+  vec3 f = fp.forward.xyz, r = fp.right.xyz, u = fp.up.xyz;
+  vec2 gr = iv_dot(g.x, g.y, g.z, r), gu = iv_dot(g.x, g.y, g.z, u), gf = iv_dot(g.x, g.y, g.z, f);
+  vec2 dw, dsx, dsy;
+  if (fp.eye.w == 0.0) {
+    dw = i_add(gf, i_add(i_mul(SX, i_mul(gr, vec2(ka))), i_mul(SY, i_mul(gu, vec2(k)))));
+    dsx = i_mul(i_mul(gr, vec2(ka)), W);
+    dsy = i_mul(i_mul(gu, vec2(k)), W);
+  } else {
+    dw = gf;
+    dsx = i_mul(gr, vec2(ka));
+    dsy = i_mul(gu, vec2(k));
+  }
+  vec3 m = vec3(0.5 * (SX.x + SX.y), 0.5 * (SY.x + SY.y), 0.5 * (W.x + W.y));
+  vec2 MX, MY, MZ;
+  unproject(vec2(m.x), vec2(m.y), vec2(m.z), MX, MY, MZ);  // a tiny box around P^-1(m)
+  vec2 gm = bc_f_interval(MX, MY, MZ);
+  if (iv_is_empty(gm)) return IV_ENTIRE;
+  return i_add(gm, i_add(i_add(i_mul(dw, i_sub(W, vec2(m.z))), i_mul(dsx, i_sub(SX, vec2(m.x)))),
+                         i_mul(dsy, i_sub(SY, vec2(m.y)))));
+}
+
+// Whether the frustum piece of normalised rectangle SX x SY and depths W may
+// hold surface: it meets the scene box and F's enclosure there holds 0.
+bool piece_may_hold_surface(vec2 SX, vec2 SY, vec2 W) {
+  vec2 X, Y, Z;
+  unproject(SX, SY, W, X, Y, Z);
   // Clip to the scene box: points outside are never surface.
+  bool inside = X.x >= fp.box_lo.x && X.y <= fp.box_hi.x && Y.x >= fp.box_lo.y && Y.y <= fp.box_hi.y &&
+                Z.x >= fp.box_lo.z && Z.y <= fp.box_hi.z;
   X = vec2(max(X.x, fp.box_lo.x), min(X.y, fp.box_hi.x));
   Y = vec2(max(Y.x, fp.box_lo.y), min(Y.y, fp.box_hi.y));
   Z = vec2(max(Z.x, fp.box_lo.z), min(Z.y, fp.box_hi.z));
-  if (X.x > X.y || Y.x > Y.y || Z.x > Z.y) return IV_EMPTY;
+  if (X.x > X.y || Y.x > Y.y || Z.x > Z.y) return false;
   g_interval_evals++;
-  return bc_f_interval(X, Y, Z);
+  vec2 range = bc_f_interval(X, Y, Z);
+  if (iv_is_empty(range) || !iv_has_zero(range)) return false;
+  if (fp.beam.z == 0.0) return true;
+  // Confirm with the mean-value form: in the beam's coordinates when the
+  // whole piece is inside the scene box (its gradient bound covers the piece),
+  // else over the clipped world box.
+  g_mean_value_evals++;
+  if (inside) {
+    IG g = bc_f_interval_gradient(X, Y, Z);
+    if (bc_empty) return true;  // partly outside F's domain: the natural extension decides
+    range = mean_value_in_beam(SX, SY, W, g);
+  } else {
+    range = bc_f_mean_value(X, Y, Z);
+  }
+  return !iv_is_empty(range) && iv_has_zero(range);
 }
 
 // Marks every sample of a square of the sample grid with a found piece: the
@@ -110,8 +172,7 @@ void main() {
         piece = vec2(wa, w1);
         break;
       }
-      vec2 f = f_on_piece(SX, SY, vec2(dn(wa), up(wb)));
-      if (!iv_is_empty(f) && iv_has_zero(f)) {
+      if (piece_may_hold_surface(SX, SY, vec2(dn(wa), up(wb)))) {
         float width = ortho ? slope : slope * max(wa, 0.0);
         if (w <= fp.beam.x * width || level >= kMaxLevel) {
           piece = vec2(wa, wb);
@@ -130,6 +191,7 @@ void main() {
     atomicAdd(counters[kCounterIntervalEvals], g_interval_evals);
     atomicAdd(counters[kCounterLevelEvals + bp.level.x], g_interval_evals);
   }
+  if (g_mean_value_evals > 0u) atomicAdd(counters[kCounterMeanValueEvals], g_mean_value_evals);
   if (piece.x < 0.0) return;  // background
 
   if (bp.level.w == 1u) {  // last grid: one-sample beams

@@ -3,10 +3,12 @@
 // (the beam proved the surface may be in its frustum, even where it misses
 // the sample's centre ray). Its depth is refined along the centre ray from
 // the piece's near end: F is sampled on the centre ray at steps of one piece
-// length through the piece and a window past it, and the first sign change
-// is refined by bisection (a second root inside one step would be a sheet
-// thinner than a sample, which the beam itself has already found); with no
-// sign change, the interval search of shaders/common/ray_search.glsl. Where the centre ray finds no root
+// length, then doubling, through the piece and a window past it (at grazing
+// incidence the centre ray's root can lie many piece lengths behind the
+// nearest point of the frustum), and the first sign change is refined by
+// bisection to float resolution. With no sign change (a zero without one,
+// such as F = G^2), the interval search of shaders/common/ray_search.glsl
+// within the piece. Where the centre ray finds no root
 // close to the piece (a feature thinner than the beam), the piece's middle
 // is the depth. Coverage is the fraction of hit samples, the colour the
 // coverage-weighted shade over the background.
@@ -18,9 +20,15 @@ layout(std430, set = 0, binding = 3) readonly buffer S { vec2 samples[]; };
 
 #include "common/ray_search.glsl"
 
-// A piece is about one sample wide at its depth (~2^-9 of the depth at 512
-// pixels); 16 halvings reach 2^-25 of the depth, float's resolution.
-const int kPieceRefineSteps = 16;
+// Bisection on a sign change until the bracket is 2^-23 of its depth (float's
+// resolution) or 40 halvings (a bracket of 2^17 pieces).
+float bisect_to_resolution(vec3 o, vec3 d, float ta, float tb, float fa) {
+  for (int i = 0; i < 40 && tb - ta > abs(tb) * IV_EPS; ++i) {
+    float tm = 0.5 * (ta + tb), fm = f_at(o, d, tm);
+    if (fa * fm <= 0.0) { tb = tm; } else { ta = tm; fa = fm; }
+  }
+  return 0.5 * (ta + tb);
+}
 
 void main() {
   uvec2 px = gl_GlobalInvocationID.xy;
@@ -46,14 +54,15 @@ void main() {
         float a = max(piece.x, t0), c = min(reach, t1), step = piece.y - piece.x;
         if (a <= c) {
           float ta = a, fa = f_at(o, d, a);
-          for (float tb = min(a + step, c); t < 0.0; tb = min(tb + step, c)) {
-            float fb = f_at(o, d, tb);
-            if (fa * fb <= 0.0) t = refine_steps(o, d, ta, tb, fa, kPieceRefineSteps);
+          for (int k = 0; t < 0.0; ++k) {
+            float tb = min(ta + step, c), fb = f_at(o, d, tb);
+            if (fa * fb <= 0.0) t = bisect_to_resolution(o, d, ta, tb, fa);
             if (tb >= c) break;
             ta = tb;
             fa = fb;
+            if (k > 0) step *= 2.0;
           }
-          if (t < 0.0) t = search(o, d, a, c);
+          if (t < 0.0 && a <= min(piece.y, t1)) t = search(o, d, a, min(piece.y, t1));
         }
       }
       if (t < 0.0) t = 0.5 * (piece.x + piece.y);

@@ -28,6 +28,7 @@ BC_CONST kCounterPointEvals = 1;
 BC_CONST kCounterUndecided = 2;  // searches that ran out of budget
 BC_CONST kCounterSingular = 3;   // hits whose gradient vanished (fallback normal)
 BC_CONST kCounterOverflow = 4;   // beams that found no room in the next queue
+BC_CONST kCounterMeanValueEvals = 5;  // mean-value-form evaluations (an interval gradient each)
 BC_CONST kCounterQueue = 8;      // + level: beams pushed into the queue of that level
 // Grids of the beam caster: 16-sample tiles refine to 1 sample in 5 levels;
 // 16 slots leave room for 2^15-sample tiles.
@@ -50,7 +51,8 @@ struct FrameParams {
   vec4 tol;         // x: leaf depth extent relative to depth; y: search budget (nodes);
                     // z, w: smallest and largest view depth of the scene box's corners
   vec4 beam;        // x: precision-limit factor (a piece is small when its depth extent
-                    //    is at most x times the beam's width there); y: centre-ray window
+                    //    is at most x times the beam's width there); y: centre-ray window;
+                    // z: 1 to confirm pieces with the mean-value form
 };
 
 // Push constants of one beam-casting pass (shaders/beam/cast.comp, args.comp).

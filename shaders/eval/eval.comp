@@ -4,11 +4,15 @@
 // 1: point (in: one vec4 point; out: float); 2: gradient (out: vec4);
 // 3: throughput: kThroughputEvals interval evaluations per invocation (the
 // box cut into slabs along its diagonal, so no sub-expression is loop
-// invariant), one store of their hull: measures evaluation, not memory.
+// invariant), one store of their hull: measures evaluation, not memory;
+// 4: the mean-value form over a box (shaders/common/mvf.glsl), as mode 0.
 layout(local_size_x = kLocalSize1D) in;
 layout(std140, set = 0, binding = 0) uniform U { EvalParams ep; };
 layout(std430, set = 0, binding = 1) readonly buffer In { vec4 inputs[]; };
 layout(std430, set = 0, binding = 2) writeonly buffer Out { vec4 outputs[]; };
+#if BC_EVAL_MODE == 4
+#include "common/mvf.glsl"
+#endif
 
 void main() {
   uint i = gl_GlobalInvocationID.x;
@@ -19,6 +23,10 @@ void main() {
   outputs[i] = vec4(r, 0.0, 0.0);
 #elif BC_EVAL_MODE == 1
   outputs[i] = vec4(bc_f_point(inputs[i].xyz), 0.0, 0.0, 0.0);
+#elif BC_EVAL_MODE == 4
+  vec4 lo = inputs[2 * i], hi = inputs[2 * i + 1];
+  vec2 r = bc_f_mean_value(vec2(lo.x, hi.x), vec2(lo.y, hi.y), vec2(lo.z, hi.z));
+  outputs[i] = vec4(r, 0.0, 0.0);
 #elif BC_EVAL_MODE == 2
   outputs[i] = bc_f_gradient(inputs[i].xyz);
 #else

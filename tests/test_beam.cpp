@@ -1,0 +1,215 @@
+// The beam caster against independent references: analytic surfaces
+// (conservative coverage: no sample the reference hits is missed, no hit
+// farther than a pixel from the surface; depth 1e-4; normals 1 degree), thin
+// features that point sampling misses, a zero set without a sign change, and
+// the ray method (every pixel it hits, the beam caster hits too).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <queue>
+
+#include "analytic.h"
+#include "device_fixture.h"
+
+namespace beamcast {
+namespace {
+
+RenderResult render(const Scene& s, Method m = Method::Beam) {
+  RenderOptions ro;
+  ro.method = m;
+  Renderer r(test::device(), s, ro);
+  return r.render(s);
+}
+
+void expect_beam_matches(const Scene& s, const test::FirstHit& hit) {
+  RenderResult r = render(s);
+  test::expect_clean(test::compare(s, r.frame, hit, test::Expect::Conservative));
+  EXPECT_EQ(r.stats.undecided, 0u);
+  EXPECT_EQ(r.stats.overflows, 0u);
+  test::expect_no_validation();
+}
+
+TEST(BeamRender, DefaultTorus) { expect_beam_matches(default_scene(), test::torus_hit(1.0, 0.4)); }
+
+TEST(BeamRender, TorusFourBeamsPerPixel) {
+  Scene s = default_scene();
+  s.image.width = 160;
+  s.image.height = 120;
+  s.image.beams_per_pixel = 4;
+  expect_beam_matches(s, test::torus_hit(1.0, 0.4));
+}
+
+TEST(BeamRender, TorusOrthographic) {
+  Scene s = default_scene();
+  s.camera.projection = Projection::Orthographic;
+  s.camera.height = 3.2;
+  s.camera.eye = {0.3, -2.5, 3.0};
+  s.image.width = s.image.height = 200;  // not a multiple of the 16-pixel tiles
+  expect_beam_matches(s, test::torus_hit(1.0, 0.4));
+}
+
+TEST(BeamRender, SpherePerspective) {
+  Scene s = default_scene();
+  s.formula = "x^2 + y^2 + z^2 - 1";
+  s.params.clear();
+  s.bounds = {-1.5, 1.5, -1.5, 1.5, -1.5, 1.5};
+  s.image.width = s.image.height = 128;
+  expect_beam_matches(s, test::ellipsoid_hit(1, 1, 1));
+}
+
+TEST(BeamRender, EllipsoidOrthographicFourBeams) {
+  Scene s = default_scene();
+  s.formula = "(x/1.2)^2 + (y/0.7)^2 + (z/0.5)^2 - 1";
+  s.params.clear();
+  s.bounds = {-1.5, 1.5, -1, 1, -1, 1};
+  s.camera.projection = Projection::Orthographic;
+  s.camera.height = 2.6;
+  s.image.width = 96;
+  s.image.height = 64;
+  s.image.beams_per_pixel = 4;
+  expect_beam_matches(s, test::ellipsoid_hit(1.2, 0.7, 0.5));
+}
+
+// A wire (a cylinder) a fifth of a pixel in diameter, crossing the image at
+// 70 degrees: every pixel row it crosses must be hit by the beam caster. The
+// ray method samples pixel centres, so it misses most rows.
+TEST(BeamThinFeatures, SubPixelWireIsHitInEveryRow) {
+  const int N = 128;
+  const double height = 2.0, pixel = height / N, radius = 0.1 * pixel;
+  // 70 degrees: the wire crosses about 0.4 pixel per row, so a pixel centre
+  // lies on it in only ~20% of the rows.
+  const double a = 70.0 * M_PI / 180.0, c = std::cos(a), s = std::sin(a);
+  char f[256];
+  // Squared distance to the line through the origin along (c, s, 0), minus radius^2.
+  std::snprintf(f, sizeof f, "(%.17g*x - %.17g*y)^2 + z^2 - %.17g", s, c, radius * radius);
+  Scene sc = default_scene();
+  sc.formula = f;
+  sc.params.clear();
+  sc.bounds = {-1, 1, -1, 1, -0.05, 0.05};
+  sc.camera.projection = Projection::Orthographic;
+  sc.camera.height = height;
+  sc.camera.eye = {0, 0, 3};
+  sc.camera.up = {0, 1, 0};
+  sc.image.width = sc.image.height = N;
+  RenderResult beam = render(sc), ray = render(sc, Method::Ray);
+  // Rows whose pixel band the wire's axis crosses inside the image (x within +-0.9).
+  int rows = 0, beam_rows = 0, ray_rows = 0;
+  for (int j = 0; j < N; ++j) {
+    double y = 1.0 - (j + 0.5) * pixel;  // the row's centre in world y (up = +y, eye on +z)
+    double x = y * c / s;                // the axis at that height
+    if (std::fabs(x) > 0.9) continue;
+    ++rows;
+    bool bh = false, rh = false;
+    for (int i = 0; i < N; ++i) {
+      bh |= beam.frame.rgba[4 * (static_cast<size_t>(j) * N + i) + 3] > 0.0f;
+      rh |= ray.frame.rgba[4 * (static_cast<size_t>(j) * N + i) + 3] > 0.0f;
+    }
+    beam_rows += bh;
+    ray_rows += rh;
+  }
+  ASSERT_GT(rows, 20);
+  EXPECT_EQ(beam_rows, rows) << "the beam caster must hit every row the wire crosses";
+  EXPECT_LT(ray_rows, rows / 2) << "point sampling at pixel centres should miss most of a 1/5-pixel wire";
+  RecordProperty("rows", rows);
+  RecordProperty("ray_rows", ray_rows);
+  test::expect_no_validation();
+}
+
+// (x^2 + y^2 - 0.64)^2 + z^2 vanishes on a circle and is positive elsewhere:
+// no sign change anywhere. It must be drawn as one connected curve through
+// every pixel the circle projects into.
+TEST(BeamThinFeatures, ZeroSetWithoutSignChangeIsAConnectedCurve) {
+  Scene sc = default_scene();
+  sc.formula = "(x^2 + y^2 - 0.64)^2 + z^2";
+  sc.params.clear();
+  sc.bounds = {-1, 1, -1, 1, -0.5, 0.5};
+  sc.camera.eye = {0.0, -2.0, 2.0};
+  sc.image.width = sc.image.height = 128;
+  RenderResult r = render(sc);
+  const int N = 128;
+  auto hit = [&](int i, int j) {
+    return i >= 0 && j >= 0 && i < N && j < N && r.frame.rgba[4 * (static_cast<size_t>(j) * N + i) + 3] > 0.0f;
+  };
+  // Every pixel the circle passes through is hit.
+  CameraFrame cam = make_camera(sc);
+  int on_curve = 0, missed = 0, si = -1, sj = -1;
+  for (int k = 0; k < 2000; ++k) {
+    double t = 2.0 * M_PI * k / 2000.0;
+    glm::dvec3 p(0.8 * std::cos(t), 0.8 * std::sin(t), 0.0), v = p - cam.eye;
+    double w = glm::dot(v, cam.f);
+    double sx = glm::dot(v, cam.r) / (w * cam.k * cam.aspect), sy = glm::dot(v, cam.u) / (w * cam.k);
+    int i = static_cast<int>(std::floor((sx + 1.0) * 0.5 * N)), j = static_cast<int>(std::floor((1.0 - sy) * 0.5 * N));
+    ++on_curve;
+    if (!hit(i, j)) ++missed;
+    si = i;
+    sj = j;
+  }
+  EXPECT_EQ(missed, 0) << "of " << on_curve << " points of the circle";
+  // One 8-connected component of hit pixels.
+  std::vector<char> seen(static_cast<size_t>(N) * N, 0);
+  std::queue<std::pair<int, int>> q;
+  q.push({si, sj});
+  seen[static_cast<size_t>(sj) * N + si] = 1;
+  int component = 0, total = 0;
+  while (!q.empty()) {
+    auto [i, j] = q.front();
+    q.pop();
+    ++component;
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int di = -1; di <= 1; ++di)
+        if (hit(i + di, j + dj) && !seen[static_cast<size_t>(j + dj) * N + i + di]) {
+          seen[static_cast<size_t>(j + dj) * N + i + di] = 1;
+          q.push({i + di, j + dj});
+        }
+  }
+  for (int j = 0; j < N; ++j)
+    for (int i = 0; i < N; ++i) total += hit(i, j);
+  EXPECT_EQ(component, total) << "hit pixels must form one connected curve";
+  EXPECT_LT(total, N * N / 8) << "a curve, not a filled region";
+  test::expect_no_validation();
+}
+
+// Both methods are interval methods; the beam caster tests whole frustums,
+// so it must hit every pixel whose centre ray the ray method hits.
+class BeamCoversRay : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(BeamCoversRay, EveryRayHitIsABeamHit) {
+  Scene sc = default_scene();
+  sc.formula = GetParam();
+  sc.params.clear();
+  sc.bounds = {-3, 3, -3, 3, -3, 3};
+  sc.camera.eye = {4.0, -6.0, 5.0};
+  sc.image.width = sc.image.height = 96;
+  RenderResult beam = render(sc), ray = render(sc, Method::Ray);
+  int ray_hits = 0, missed = 0;
+  for (size_t k = 0; k < beam.frame.depth.size(); ++k) {
+    bool rh = ray.frame.rgba[4 * k + 3] > 0.0f;
+    ray_hits += rh;
+    missed += rh && !(beam.frame.rgba[4 * k + 3] > 0.0f);
+  }
+  EXPECT_GT(ray_hits, 100);
+  EXPECT_EQ(missed, 0) << "of " << ray_hits << " pixels the ray method hits";
+  EXPECT_EQ(beam.stats.undecided, 0u);
+  test::expect_no_validation();
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Gallery, BeamCoversRay,
+    ::testing::Values("x^4 - 5*x^2 + y^4 - 5*y^2 + z^4 - 5*z^2 + 11.8",
+                      "(x^2 + y^2 + z^2 - 1.3)^2 - ((3*1.3 - 1)/(3 - 1.3)) * (1 - z - sqrt(2)*x) * "
+                      "(1 - z + sqrt(2)*x) * (1 + z + sqrt(2)*y) * (1 + z - sqrt(2)*y)",
+                      "x^2 - y^2*z", "sin(3*x)*cos(3*y) + sin(3*y)*cos(3*z) + sin(3*z)*cos(3*x)"));
+
+TEST(BeamStats, GridsShrinkTowardsTheSurface) {
+  RenderResult r = render(default_scene());
+  const auto& b = r.stats.beams_per_level;
+  ASSERT_EQ(b.size(), 5u) << "16, 8, 4, 2, 1 pixel beams";
+  EXPECT_EQ(b[0], 32u * 32u);
+  for (size_t l = 1; l < b.size(); ++l) EXPECT_LE(b[l], 4 * b[l - 1]) << "a beam has at most 4 children";
+  EXPECT_LT(b.back(), 512u * 512u) << "background regions are culled by large beams";
+  ASSERT_EQ(r.stats.interval_evals_per_level.size(), b.size());
+  test::expect_no_validation();
+}
+
+}  // namespace
+}  // namespace beamcast

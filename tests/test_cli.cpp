@@ -1,0 +1,618 @@
+// The `beamcast` command line as a user sees it: each test runs the built
+// binary as a subprocess (fork/exec, stdout and stderr captured separately,
+// the exit status checked) and asserts exit codes (engine/util/error.h: 2
+// usage, 3 formula, 4 scene, 5 I/O, 6 Vulkan), the key words of messages and
+// the files written (DESIGN.md §2 "Command line", "Outputs").
+//
+// Children get BEAMCAST_CACHE_DIR set to a temporary folder (the user's cache
+// is never touched), run in a temporary working directory, and are given
+// --validate wherever the command accepts it, so a Vulkan validation message
+// fails the command and hence the test.
+#include <gtest/gtest.h>
+
+#include <OpenImageIO/imageio.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* const kBinary = BC_BINARY_DIR "/beamcast";
+
+struct Result {
+  int status = 0;  // as from waitpid
+  std::string out, err;
+  bool exited() const { return WIFEXITED(status); }
+  int code() const { return WIFEXITED(status) ? WEXITSTATUS(status) : -1; }
+  // For failure messages.
+  std::string describe() const {
+    std::ostringstream os;
+    if (WIFEXITED(status)) os << "exit " << WEXITSTATUS(status);
+    else if (WIFSIGNALED(status)) os << "killed by signal " << WTERMSIG(status);
+    else os << "status " << status;
+    os << "\n--- stdout ---\n" << out << "\n--- stderr ---\n" << err;
+    return os.str();
+  }
+};
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<std::string> lines(const std::string& s) {
+  std::vector<std::string> v;
+  std::stringstream ss(s);
+  std::string l;
+  while (std::getline(ss, l)) v.push_back(l);
+  return v;
+}
+
+bool contains(const std::string& hay, const std::string& needle) { return hay.find(needle) != std::string::npos; }
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = (fs::temp_directory_path() / "beamcast-cli-XXXXXX").string();
+    std::vector<char> buf(tmpl.begin(), tmpl.end());
+    buf.push_back('\0');
+    ASSERT_NE(mkdtemp(buf.data()), nullptr) << std::strerror(errno);
+    dir_ = buf.data();
+    fs::create_directories(dir_ / "cache");
+    const char* old = std::getenv("BEAMCAST_CACHE_DIR");
+    had_cache_env_ = old != nullptr;
+    if (old) old_cache_env_ = old;
+    setenv("BEAMCAST_CACHE_DIR", (dir_ / "cache").c_str(), 1);
+    ASSERT_TRUE(fs::exists(kBinary)) << kBinary << " is not built";
+  }
+
+  void TearDown() override {
+    if (had_cache_env_) setenv("BEAMCAST_CACHE_DIR", old_cache_env_.c_str(), 1);
+    else unsetenv("BEAMCAST_CACHE_DIR");
+    std::error_code ec;
+    if (!dir_.empty()) fs::remove_all(dir_, ec);
+  }
+
+  // Runs `beamcast ARGS...` in the temporary directory, with `env` added to
+  // (or replacing entries of) this process's environment. A child that runs
+  // longer than 120 s is killed by SIGALRM (and the test then fails as a signal).
+  Result run(const std::vector<std::string>& args, const std::map<std::string, std::string>& env = {}) {
+    Result r;
+    const fs::path out_path = dir_ / "stdout.txt", err_path = dir_ / "stderr.txt";
+    std::vector<std::string> argv_s{kBinary};
+    argv_s.insert(argv_s.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : argv_s) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    std::fflush(nullptr);
+    pid_t pid = fork();
+    if (pid < 0) {
+      ADD_FAILURE() << "fork: " << std::strerror(errno);
+      return r;
+    }
+    if (pid == 0) {
+      int o = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      int e = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      int in = open("/dev/null", O_RDONLY);
+      if (o < 0 || e < 0 || in < 0) _exit(120);
+      dup2(in, 0);
+      dup2(o, 1);
+      dup2(e, 2);
+      close(in);
+      close(o);
+      close(e);
+      if (chdir(dir_.c_str()) != 0) _exit(121);
+      for (const auto& [k, v] : env) setenv(k.c_str(), v.c_str(), 1);
+      alarm(120);  // survives execv
+      execv(kBinary, argv.data());
+      _exit(122);
+    }
+    int st = 0;
+    while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+    }
+    r.status = st;
+    r.out = read_file(out_path);
+    r.err = read_file(err_path);
+    return r;
+  }
+
+  // A failure as a user should see it: a normal exit with `code`, a message
+  // on stderr that starts with "beamcast:" and holds every key word.
+  static void expect_error(const Result& r, int code, std::initializer_list<const char*> words) {
+    ASSERT_TRUE(r.exited()) << r.describe();
+    EXPECT_EQ(r.code(), code) << r.describe();
+    EXPECT_FALSE(r.err.empty()) << r.describe();
+    EXPECT_EQ(r.err.rfind("beamcast:", 0), 0u) << "stderr does not start with 'beamcast:'\n" << r.describe();
+    for (const char* w : words) EXPECT_TRUE(contains(r.err, w)) << "stderr lacks '" << w << "'\n" << r.describe();
+    EXPECT_FALSE(contains(r.out, "wrote")) << r.describe();
+  }
+
+  // A formula error: names the column, shows the formula and a caret line
+  // whose '^' stands under the character at that column.
+  static void expect_caret(const Result& r, const std::string& formula, int column) {
+    EXPECT_TRUE(contains(r.err, "column " + std::to_string(column))) << r.describe();
+    auto ls = lines(r.err);
+    bool found = false;
+    for (size_t i = 0; i + 1 < ls.size(); ++i) {
+      size_t f = ls[i].find(formula);
+      const std::string& c = ls[i + 1];
+      size_t caret = c.find('^');
+      if (f == std::string::npos || caret == std::string::npos) continue;
+      if (c.find_first_not_of(' ') != caret || c.find_last_not_of(' ') != caret) continue;
+      found = true;
+      EXPECT_EQ(caret, f + static_cast<size_t>(column - 1)) << "caret not under column " << column << "\n"
+                                                          << r.describe();
+    }
+    EXPECT_TRUE(found) << "no formula line with a caret line under it\n" << r.describe();
+  }
+
+  fs::path path(const std::string& name) const { return dir_ / name; }
+
+  fs::path write(const std::string& name, const std::string& text) const {
+    fs::path p = dir_ / name;
+    std::ofstream(p, std::ios::binary) << text;
+    return p;
+  }
+
+  fs::path dir_;
+
+ private:
+  bool had_cache_env_ = false;
+  std::string old_cache_env_;
+};
+
+// --- eval ----------------------------------------------------------------------
+
+struct Enclosure {
+  bool ok = false, empty = false;
+  double lo = 0, hi = 0;
+};
+
+// Parses the first line of `eval`'s stdout: "[lo, hi]" or "empty".
+Enclosure parse_enclosure(const std::string& out) {
+  Enclosure e;
+  auto ls = lines(out);
+  if (ls.empty()) return e;
+  const std::string& l = ls[0];
+  if (l == "empty") {
+    e.ok = e.empty = true;
+    return e;
+  }
+  if (l.size() < 2 || l.front() != '[' || l.back() != ']') return e;
+  const char* p = l.c_str() + 1;
+  char* end = nullptr;
+  e.lo = std::strtod(p, &end);
+  if (end == p || std::strncmp(end, ", ", 2) != 0) return e;
+  p = end + 2;
+  e.hi = std::strtod(p, &end);
+  if (end == p || std::string(end) != "]") return e;
+  e.ok = true;
+  return e;
+}
+
+using CliEval = CliTest;
+
+TEST_F(CliEval, SquareOnDevice) {
+  Result r = run({"eval", "--expr", "x^2", "--box", "-1,2,0,0,0,0", "--validate"});
+  ASSERT_TRUE(r.exited()) << r.describe();
+  ASSERT_EQ(r.code(), 0) << r.describe();
+  EXPECT_EQ(lines(r.out).size(), 1u) << r.describe();
+  Enclosure e = parse_enclosure(r.out);
+  ASSERT_TRUE(e.ok && !e.empty) << r.describe();
+  EXPECT_EQ(e.lo, 0.0) << r.describe();  // x^2 of [-1, 2] is [0, 4], not [-2, 4]
+  EXPECT_GE(e.hi, 4.0) << r.describe();
+  EXPECT_LE(e.hi, 4.000002) << r.describe();
+}
+
+TEST_F(CliEval, SquareOnCpu) {
+  Result r = run({"eval", "--expr", "x^2", "--box", "-1,2,0,0,0,0", "--cpu"});
+  ASSERT_TRUE(r.exited()) << r.describe();
+  ASSERT_EQ(r.code(), 0) << r.describe();
+  EXPECT_EQ(lines(r.out).size(), 1u) << r.describe();
+  Enclosure e = parse_enclosure(r.out);
+  ASSERT_TRUE(e.ok && !e.empty) << r.describe();
+  EXPECT_EQ(e.lo, 0.0) << r.describe();
+  EXPECT_EQ(e.hi, 4.0) << r.describe();
+}
+
+TEST_F(CliEval, EmptyEnclosure) {
+  for (bool cpu : {false, true}) {
+    std::vector<std::string> args{"eval", "--expr", "sqrt(x)", "--box", "-2,-1,0,0,0,0", cpu ? "--cpu" : "--validate"};
+    Result r = run(args);
+    ASSERT_TRUE(r.exited()) << r.describe();
+    EXPECT_EQ(r.code(), 0) << (cpu ? "--cpu " : "device ") << r.describe();
+    auto ls = lines(r.out);
+    ASSERT_FALSE(ls.empty()) << r.describe();
+    EXPECT_EQ(ls[0], "empty") << (cpu ? "--cpu " : "device ") << r.describe();
+  }
+}
+
+TEST_F(CliEval, DeviceAgreesWithCpu) {
+  struct Case {
+    const char* expr;
+    const char* box;
+  };
+  const Case cases[] = {
+      {"(x^2 + y^2 + z^2 + 1 - 0.16)^2 - 4*(x^2 + y^2)", "0.5,1.25,-0.25,0.5,-0.125,0.375"},
+      {"sin(x)*cos(y)", "-3,-2.5,4,7,-1,1"},
+      {"exp(x)/y", "-1,1,0.5,2,0,0"},
+      {"exp(x)/y", "2,3,-4,-0.25,0,0"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(std::string(c.expr) + " over " + c.box);
+    Result dev = run({"eval", "--expr", c.expr, "--box", c.box, "--validate"});
+    Result cpu = run({"eval", "--expr", c.expr, "--box", c.box, "--cpu"});
+    ASSERT_EQ(dev.code(), 0) << dev.describe();
+    ASSERT_EQ(cpu.code(), 0) << cpu.describe();
+    Enclosure d = parse_enclosure(dev.out), h = parse_enclosure(cpu.out);
+    ASSERT_TRUE(d.ok && !d.empty) << dev.describe();
+    ASSERT_TRUE(h.ok && !h.empty) << cpu.describe();
+    EXPECT_LE(d.lo, d.hi);
+    EXPECT_LE(h.lo, h.hi);
+    EXPECT_TRUE(d.lo <= h.hi && h.lo <= d.hi) << "device [" << d.lo << ", " << d.hi << "] and cpu [" << h.lo << ", "
+                                               << h.hi << "] do not overlap";
+    double mid = 0.5 * (h.lo + h.hi);
+    EXPECT_TRUE(d.lo <= mid && mid <= d.hi) << "device [" << d.lo << ", " << d.hi << "] misses the cpu midpoint "
+                                             << mid;
+  }
+}
+
+TEST_F(CliEval, MissingBox) {
+  expect_error(run({"eval", "--expr", "x^2", "--validate"}), 2, {"--box"});
+  expect_error(run({"eval", "--box", "0,1,0,1,0,1", "--validate"}), 2, {"--expr"});
+}
+
+TEST_F(CliEval, BadBoxes) {
+  expect_error(run({"eval", "--expr", "x", "--box", "-1,2,0,0,0", "--validate"}), 2, {"6 numbers"});
+  expect_error(run({"eval", "--expr", "x", "--box", "-1,abc,0,0,0,0", "--validate"}), 2, {"x1", "abc", "number"});
+  expect_error(run({"eval", "--expr", "x", "--box", "2,1,0,0,0,0", "--validate"}), 2, {"x0 > x1"});
+  expect_error(run({"eval", "--expr", "x", "--box", "0.1,1,0,0,0,0", "--validate"}), 2, {"0.1", "float"});
+  expect_error(run({"eval", "--expr", "x", "--box", "0,1e39,0,0,0,0", "--validate"}), 2, {"x1"});
+}
+
+TEST_F(CliEval, MalformedFormula) {
+  for (bool cpu : {false, true}) {
+    Result r = run({"eval", "--expr", "1 + * x", "--box", "0,1,0,1,0,1", cpu ? "--cpu" : "--validate"});
+    expect_error(r, 3, {"formula", "column"});
+    expect_caret(r, "1 + * x", 5);
+  }
+}
+
+// --- render --------------------------------------------------------------------
+
+struct ImageInfo {
+  bool ok = false;
+  int width = 0, height = 0, channels = 0;
+  std::vector<std::string> names;
+  std::vector<float> pixels;  // float, all channels
+  std::string error;
+};
+
+ImageInfo read_image(const fs::path& p) {
+  ImageInfo info;
+  auto in = OIIO::ImageInput::open(p.string());
+  if (!in) {
+    info.error = OIIO::geterror();
+    return info;
+  }
+  const OIIO::ImageSpec& spec = in->spec();
+  info.width = spec.width;
+  info.height = spec.height;
+  info.channels = spec.nchannels;
+  info.names = spec.channelnames;
+  info.pixels.resize(static_cast<size_t>(spec.width) * spec.height * spec.nchannels);
+  info.ok = in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, info.pixels.data());
+  if (!info.ok) info.error = in->geterror();
+  in->close();
+  return info;
+}
+
+// The number after `"key":` in a JSON text, or NaN.
+double json_number(const std::string& json, const std::string& key) {
+  size_t k = json.find("\"" + key + "\"");
+  if (k == std::string::npos) return NAN;
+  size_t colon = json.find(':', k);
+  if (colon == std::string::npos) return NAN;
+  const char* p = json.c_str() + colon + 1;
+  char* end = nullptr;
+  double v = std::strtod(p, &end);
+  return end == p ? NAN : v;
+}
+
+const char* const kSphereScene = R"(# a unit sphere seen from +z
+[surface]
+f = "x^2 + y^2 + z^2 - 1"
+bounds = [-2, 2, -2, 2, -2, 2]
+
+[camera]
+eye = [0, 0, 4]
+target = [0, 0, 0]
+up = [0, 1, 0]
+fovy = 40
+
+[image]
+width = 32
+height = 32
+)";
+
+using CliRender = CliTest;
+
+TEST_F(CliRender, WritesPngExrAndStats) {
+  fs::path png = path("a.png"), exr = path("a.exr"), json = path("a.json");
+  Result r = run({"render", "--width", "48", "--height", "32", "-o", png.string(), "--exr", exr.string(), "--stats",
+                  json.string(), "--validate"});
+  ASSERT_TRUE(r.exited()) << r.describe();
+  ASSERT_EQ(r.code(), 0) << r.describe();
+  EXPECT_TRUE(contains(r.out, "wrote")) << r.describe();
+  EXPECT_TRUE(contains(r.out, png.string())) << r.describe();
+  EXPECT_TRUE(contains(r.out, "48x32")) << r.describe();
+
+  ImageInfo p = read_image(png);
+  ASSERT_TRUE(p.ok) << p.error;
+  EXPECT_EQ(p.width, 48);
+  EXPECT_EQ(p.height, 32);
+  EXPECT_GE(p.channels, 3);
+
+  ImageInfo e = read_image(exr);
+  ASSERT_TRUE(e.ok) << e.error;
+  EXPECT_EQ(e.width, 48);
+  EXPECT_EQ(e.height, 32);
+  EXPECT_EQ(e.names, (std::vector<std::string>{"R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z"}));
+  // The default torus fills the middle of the view: some pixel is hit.
+  if (e.names.size() == 8) {
+    int hits = 0;
+    for (size_t i = 0; i < e.pixels.size(); i += 8) hits += e.pixels[i + 3] > 0.0f && std::isfinite(e.pixels[i + 4]);
+    EXPECT_GT(hits, 0);
+  }
+
+  std::string js = read_file(json);
+  ASSERT_FALSE(js.empty()) << json;
+  for (const char* key : {"device_ms", "wall_ms", "interval_evals", "point_evals", "undecided", "passes",
+                          "beams_per_level", "device", "driver"})
+    EXPECT_TRUE(contains(js, std::string("\"") + key + "\"")) << "stats lack " << key << "\n" << js;
+  EXPECT_GT(json_number(js, "interval_evals"), 0.0) << js;
+  EXPECT_GE(json_number(js, "device_ms"), 0.0) << js;
+  EXPECT_GT(json_number(js, "wall_ms"), 0.0) << js;
+}
+
+TEST_F(CliRender, SceneFileAndOverrides) {
+  fs::path scene = write("sphere.toml", kSphereScene);
+  // The scene as written: the sphere's front is 3 from the eye.
+  {
+    Result r = run({"render", scene.string(), "-o", path("s.png").string(), "--exr", path("s.exr").string(),
+                    "--validate"});
+    ASSERT_EQ(r.code(), 0) << r.describe();
+    EXPECT_TRUE(contains(r.out, "wrote")) << r.describe();
+    EXPECT_TRUE(contains(r.out, "32x32")) << r.describe();
+    ImageInfo e = read_image(path("s.exr"));
+    ASSERT_TRUE(e.ok) << e.error;
+    ASSERT_EQ(e.width, 32);
+    ASSERT_EQ(e.height, 32);
+    ASSERT_EQ(e.channels, 8);
+    size_t c = (16u * 32u + 16u) * 8u;  // pixel (16, 16), next to the centre
+    EXPECT_GT(e.pixels[c + 3], 0.99f);
+    EXPECT_NEAR(e.pixels[c + 4], 3.0, 0.02);
+    EXPECT_GT(e.pixels[c + 7], 0.99f);  // the normal faces the eye (+z)
+    size_t corner = 0;                  // pixel (0, 0) misses: Z = +inf, A = 0
+    EXPECT_EQ(e.pixels[corner + 3], 0.0f);
+    EXPECT_TRUE(std::isinf(e.pixels[corner + 4]) && e.pixels[corner + 4] > 0);
+    ImageInfo p = read_image(path("s.png"));
+    ASSERT_TRUE(p.ok) << p.error;
+    EXPECT_EQ(p.width, 32);
+    EXPECT_EQ(p.height, 32);
+  }
+  // --expr replaces the formula (a sphere of radius 0.5: front at 3.5),
+  // --bpp 4 the beams per pixel, --width/--height the size.
+  {
+    Result r = run({"render", scene.string(), "--expr", "x^2 + y^2 + z^2 - 0.25", "--bpp", "4", "--width", "24",
+                    "--height", "20", "-o", path("t.png").string(), "--exr", path("t.exr").string(), "--stats",
+                    path("t.json").string(), "--validate"});
+    ASSERT_EQ(r.code(), 0) << r.describe();
+    EXPECT_TRUE(contains(r.out, "24x20")) << r.describe();
+    EXPECT_TRUE(contains(r.out, "4 beams/pixel")) << r.describe();
+    ImageInfo e = read_image(path("t.exr"));
+    ASSERT_TRUE(e.ok) << e.error;
+    ASSERT_EQ(e.width, 24);
+    ASSERT_EQ(e.height, 20);
+    ASSERT_EQ(e.channels, 8);
+    size_t c = (10u * 24u + 12u) * 8u;
+    EXPECT_GT(e.pixels[c + 3], 0.99f);
+    EXPECT_NEAR(e.pixels[c + 4], 3.5, 0.02);
+    std::string js = read_file(path("t.json"));
+    EXPECT_EQ(json_number(js, "beams_per_pixel"), 4.0) << js;
+    EXPECT_EQ(json_number(js, "width"), 24.0) << js;
+    EXPECT_EQ(json_number(js, "height"), 20.0) << js;
+  }
+}
+
+TEST_F(CliRender, DefaultOutputNextToWorkingDirectory) {
+  // Without -o the picture goes to out/STEM.png (here in the temporary cwd).
+  fs::path scene = write("ball.toml", kSphereScene);
+  Result r = run({"render", scene.string(), "--width", "16", "--height", "16", "--validate"});
+  ASSERT_EQ(r.code(), 0) << r.describe();
+  EXPECT_TRUE(contains(r.out, "wrote")) << r.describe();
+  ImageInfo p = read_image(path("out/ball.png"));
+  ASSERT_TRUE(p.ok) << p.error << "\n" << r.describe();
+  EXPECT_EQ(p.width, 16);
+}
+
+// The default method is covered above; the other one by name.
+TEST_F(CliRender, OtherMethod) {
+  for (const char* m : {"ray"}) {
+    Result r = run({"render", "--method", m, "--width", "16", "--height", "12", "-o", path(std::string(m) + ".png").string(),
+                    "--validate"});
+    ASSERT_EQ(r.code(), 0) << r.describe();
+    EXPECT_TRUE(contains(r.out, std::string("method ") + m)) << r.describe();
+    ImageInfo p = read_image(path(std::string(m) + ".png"));
+    ASSERT_TRUE(p.ok) << p.error;
+    EXPECT_EQ(p.width, 16);
+    EXPECT_EQ(p.height, 12);
+  }
+}
+
+// --- bad input: a message and an exit code, never a crash --------------------------
+
+using CliErrors = CliTest;
+
+TEST_F(CliErrors, MalformedFormulaViaExpr) {
+  Result r = run({"render", "--expr", "1 + * x", "--width", "8", "--height", "8", "-o", path("a.png").string(),
+                  "--validate"});
+  expect_error(r, 3, {"formula error", "column 5"});
+  expect_caret(r, "1 + * x", 5);
+  EXPECT_FALSE(fs::exists(path("a.png")));
+}
+
+TEST_F(CliErrors, UnknownFunctionOrVariable) {
+  Result r = run({"render", "--expr", "x + w", "--width", "8", "--height", "8", "-o", path("a.png").string(),
+                  "--validate"});
+  expect_error(r, 3, {"column 5"});
+  expect_caret(r, "x + w", 5);
+}
+
+TEST_F(CliErrors, BrokenSceneFile) {
+  std::string text = kSphereScene;
+  text.replace(text.find("fovy = 40"), 9, "fovv = 40");
+  fs::path scene = write("bad.toml", text);
+  Result r = run({"render", scene.string(), "-o", path("a.png").string(), "--validate"});
+  expect_error(r, 4, {"camera.fovv", "unknown key", "bad.toml"});
+
+  fs::path syntax = write("syntax.toml", "[surface\nf = \"x\"\n");
+  expect_error(run({"render", syntax.string(), "-o", path("a.png").string(), "--validate"}), 4, {"syntax.toml"});
+
+  std::string wrong_type = kSphereScene;
+  wrong_type.replace(wrong_type.find("width = 32"), 10, "width = \"32\"");
+  fs::path typed = write("typed.toml", wrong_type);
+  expect_error(run({"render", typed.string(), "-o", path("a.png").string(), "--validate"}), 4,
+               {"image.width", "integer"});
+
+  fs::path nof = write("nof.toml", "[image]\nwidth = 8\n");
+  expect_error(run({"render", nof.string(), "-o", path("a.png").string(), "--validate"}), 4, {"surface.f"});
+
+  // A malformed formula inside a scene file is a formula error.
+  std::string badf = kSphereScene;
+  badf.replace(badf.find("x^2 + y^2 + z^2 - 1"), 19, "x^2 + + - 1");
+  fs::path fbad = write("fbad.toml", badf);
+  expect_error(run({"render", fbad.string(), "-o", path("a.png").string(), "--validate"}), 3, {"column"});
+  EXPECT_FALSE(fs::exists(path("a.png")));
+}
+
+TEST_F(CliErrors, MissingSceneFile) {
+  Result r = run({"render", path("nope.toml").string(), "-o", path("a.png").string(), "--validate"});
+  expect_error(r, 5, {"nope.toml"});
+  expect_error(run({"render", dir_.string(), "-o", path("a.png").string(), "--validate"}), 5, {"directory"});
+}
+
+TEST_F(CliErrors, ImageSizeOutOfRange) {
+  expect_error(run({"render", "--width", "0", "-o", path("a.png").string(), "--validate"}), 4, {"image.width"});
+  expect_error(run({"render", "--width", "100000", "-o", path("a.png").string(), "--validate"}), 4, {"image.width"});
+  expect_error(run({"render", "--bpp", "3", "-o", path("a.png").string(), "--validate"}), 4,
+               {"image.beams_per_pixel"});
+  expect_error(run({"render", "--width", "abc", "-o", path("a.png").string(), "--validate"}), 2,
+               {"--width", "integer"});
+  EXPECT_FALSE(fs::exists(path("a.png")));
+}
+
+TEST_F(CliErrors, UsageErrors) {
+  expect_error(run({"render", "--frobnicate", "--validate"}), 2, {"unknown option", "--frobnicate"});
+  expect_error(run({"render", "-o"}), 2, {"-o", "needs a value"});
+  expect_error(run({"frobnicate"}), 2, {"unknown command", "frobnicate", "usage"});
+  expect_error(run({"render", "--method", "foo", "-o", path("a.png").string(), "--validate"}), 2,
+               {"unknown method", "foo"});
+  expect_error(run({"render", "--widen", "slow", "-o", path("a.png").string(), "--validate"}), 2, {"--widen"});
+  // No command at all: the usage on stderr, exit 2; --help: usage on stdout, exit 0.
+  Result none = run({});
+  EXPECT_EQ(none.code(), 2) << none.describe();
+  EXPECT_TRUE(contains(none.err, "usage")) << none.describe();
+  Result help = run({"--help"});
+  EXPECT_EQ(help.code(), 0) << help.describe();
+  EXPECT_TRUE(contains(help.out, "usage")) << help.describe();
+}
+
+TEST_F(CliErrors, NoSuchDevice) {
+  Result r = run({"render", "--device", "99", "--width", "8", "--height", "8", "-o", path("a.png").string(),
+                  "--validate"});
+  expect_error(r, 2, {"99", "devices:", "0: "});
+  Result e = run({"eval", "--expr", "x", "--box", "0,1,0,1,0,1", "--device", "no-such-gpu", "--validate"});
+  expect_error(e, 2, {"no-such-gpu", "devices:", "0: "});
+}
+
+// Each output (-o, --exr, --stats) into a directory that cannot be created
+// is an I/O error (exit 5) naming the path, not an internal error.
+TEST_F(CliErrors, UnwritableOutput) {
+  expect_error(run({"render", "--width", "8", "--height", "8", "-o", "/proc/nope/a.png", "--validate"}), 5,
+               {"/proc/nope/a.png"});
+  expect_error(run({"render", "--width", "8", "--height", "8", "-o", path("a.png").string(), "--exr",
+                    "/proc/nope/a.exr", "--validate"}),
+               5, {"/proc/nope/a.exr"});
+  expect_error(run({"render", "--width", "8", "--height", "8", "-o", path("a.png").string(), "--stats",
+                    "/proc/nope/a.json", "--validate"}),
+               5, {"/proc/nope/a.json"});
+}
+
+// --- devices and the driver ------------------------------------------------------
+
+using CliDevices = CliTest;
+
+TEST_F(CliDevices, ListsDevices) {
+  Result r = run({"devices"});
+  ASSERT_TRUE(r.exited()) << r.describe();
+  ASSERT_EQ(r.code(), 0) << r.describe();
+  auto ls = lines(r.out);
+  ASSERT_FALSE(ls.empty()) << r.describe();
+  bool named = false;
+  for (const auto& l : ls) {
+    // "INDEX: NAME (TYPE, Vulkan X.Y.Z, DRIVER)"
+    size_t colon = l.find(": ");
+    if (colon == std::string::npos || colon == 0) continue;
+    if (l.find_first_not_of("0123456789") != colon) continue;
+    std::string name = l.substr(colon + 2, l.find(" (") - colon - 2);
+    if (contains(l, "llvmpipe") || !name.empty()) named = true;
+  }
+  EXPECT_TRUE(named) << r.describe();
+  EXPECT_TRUE(contains(r.out, "Vulkan")) << r.describe();
+}
+
+TEST_F(CliDevices, NoDriver) {
+  const std::map<std::string, std::string> no_icd = {{"VK_ICD_FILENAMES", "/nonexistent"},
+                                                     {"VK_DRIVER_FILES", "/nonexistent"},
+                                                     {"BEAMCAST_VALIDATE", "0"}};
+  Result r = run({"render", "--width", "8", "--height", "8", "-o", path("a.png").string()}, no_icd);
+  expect_error(r, 6, {"mesa-vulkan-drivers"});
+  EXPECT_FALSE(fs::exists(path("a.png")));
+
+  Result e = run({"eval", "--expr", "x", "--box", "0,1,0,1,0,1"}, no_icd);
+  expect_error(e, 6, {"mesa-vulkan-drivers"});
+
+  // --cpu needs no device.
+  Result c = run({"eval", "--expr", "x", "--box", "0,1,0,1,0,1", "--cpu"}, no_icd);
+  EXPECT_EQ(c.code(), 0) << c.describe();
+
+  // With validation requested as well: still exit 6 and the hint.
+  Result v = run({"render", "--width", "8", "--height", "8", "-o", path("a.png").string(), "--validate"}, no_icd);
+  ASSERT_TRUE(v.exited()) << v.describe();
+  EXPECT_EQ(v.code(), 6) << v.describe();
+  EXPECT_TRUE(contains(v.err, "mesa-vulkan-drivers")) << v.describe();
+
+  Result d = run({"devices"}, no_icd);
+  ASSERT_TRUE(d.exited()) << d.describe();
+  EXPECT_EQ(d.code(), 6) << d.describe();
+  EXPECT_TRUE(contains(d.out + d.err, "mesa-vulkan-drivers")) << d.describe();
+}
+
+}  // namespace
