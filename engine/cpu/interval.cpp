@@ -12,15 +12,34 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPi = 3.14159265358979323846;
 
-// One IEEE operation in a directed rounding mode (+ - * / and 's' = sqrt,
-// all correctly rounded in any mode). The empty asm statements pin the
-// operands and the result between the mode switches: GCC does not order
-// floating point against fesetround even with -frounding-math (GCC bug
-// 34678), and without them it merged the rounded-down and rounded-up
-// quotients of 1/3 into one.
+// Evaluation runs with the rounding mode set upward once (RoundUpward, at
+// each entry point), and a lower bound is the negated upper bound of the
+// negated operation: down(a + b) = -((-a) + (-b)), down(a * b) = -((-a) * b),
+// down(a / b) = -((-a) / b). One mode switch per evaluation instead of two
+// per operation keeps the reference fast enough for the renderer.
+struct RoundUpward {
+  RoundUpward() {
+    std::fesetround(FE_UPWARD);
+    asm volatile("" ::: "memory");
+  }
+  ~RoundUpward() {
+    asm volatile("" ::: "memory");
+    std::fesetround(FE_TONEAREST);
+  }
+};
+
+// One IEEE operation (+ - * / and 's' = sqrt) rounded up, or down (kDown).
+// The empty asm statements pin operands and result in place: GCC does not
+// order floating point against fesetround even with -frounding-math (GCC
+// bug 34678); without them it merged rounded-down and rounded-up results.
+constexpr int kDown = 0, kUp = 1;
 template <char Opc>
-double rnd(int mode, double a, double b = 0.0) {
-  std::fesetround(mode);
+double rnd(int dir, double a, double b = 0.0) {
+  if (dir == kDown && Opc != 's') {
+    if constexpr (Opc == '+') a = -a, b = -b;      // -((-a) + (-b))
+    else if constexpr (Opc == '-') std::swap(a, b);  // -(b - a)
+    else a = -a;                                     // -((-a) * b), -((-a) / b)
+  }
   asm volatile("" : "+x"(a), "+x"(b));
   double r;
   if constexpr (Opc == '+') r = a + b;
@@ -29,14 +48,30 @@ double rnd(int mode, double a, double b = 0.0) {
   else if constexpr (Opc == '/') r = a / b;
   else r = std::sqrt(a);
   asm volatile("" : "+x"(r));
-  std::fesetround(FE_TONEAREST);
+  if (dir == kDown) return Opc == 's' ? std::nextafter(r, 0.0) : -r;  // sqrt: one step below the upward root
   return r;
 }
-constexpr int kDown = FE_DOWNWARD, kUp = FE_UPWARD;
 
 // Widen a libm result by 2 ulps outward (glibc is within 1 ulp in round-to-nearest).
 double down2(double v) { return std::nextafter(std::nextafter(v, -kInf), -kInf); }
 double up2(double v) { return std::nextafter(std::nextafter(v, kInf), kInf); }
+
+// A libm function evaluated in round-to-nearest, where its accuracy is documented.
+template <class F>
+double nearest(F f, double x) {
+  std::fesetround(FE_TONEAREST);
+  asm volatile("" : "+x"(x));
+  double r = f(x);
+  asm volatile("" : "+x"(r));
+  std::fesetround(FE_UPWARD);
+  return r;
+}
+double exp_n(double x) { return nearest([](double v) { return std::exp(v); }, x); }
+double log_n(double x) { return nearest([](double v) { return std::log(v); }, x); }
+double sin_n(double x) { return nearest([](double v) { return std::sin(v); }, x); }
+double cos_n(double x) { return nearest([](double v) { return std::cos(v); }, x); }
+double tan_n(double x) { return nearest([](double v) { return std::tan(v); }, x); }
+double atan_n(double x) { return nearest([](double v) { return std::atan(v); }, x); }
 
 // An end-point product rounded in `mode`; 0 * inf is 0 for interval end
 // points ([0,1] * [1,inf] = [0,inf]).
@@ -97,12 +132,12 @@ Interval sqrt_iv(Interval a) {
   return {rnd<'s'>(kDown, std::fmax(a.lo, 0.0)), rnd<'s'>(kUp, a.hi)};
 }
 Interval exp_iv(Interval a) {
-  return {std::fmax(0.0, down2(std::exp(a.lo))), up2(std::exp(a.hi))};
+  return {std::fmax(0.0, down2(exp_n(a.lo))), up2(exp_n(a.hi))};
 }
 Interval log_iv(Interval a) {
   if (a.hi <= 0.0) return Interval::empty();
-  double lo = a.lo <= 0.0 ? -kInf : down2(std::log(a.lo));
-  return {lo, up2(std::log(a.hi))};
+  double lo = a.lo <= 0.0 ? -kInf : down2(log_n(a.lo));
+  return {lo, up2(log_n(a.hi))};
 }
 // Does [lo, hi] contain offset + k*period for some integer k? Errs towards yes.
 bool contains_mod(double lo, double hi, double offset, double period) {
@@ -111,7 +146,7 @@ bool contains_mod(double lo, double hi, double offset, double period) {
 }
 Interval sin_iv(Interval a) {
   if (!(a.hi - a.lo < 2.0 * kPi)) return {-1.0, 1.0};
-  double s0 = std::sin(a.lo), s1 = std::sin(a.hi);
+  double s0 = sin_n(a.lo), s1 = sin_n(a.hi);
   Interval r{down2(std::fmin(s0, s1)), up2(std::fmax(s0, s1))};
   if (contains_mod(a.lo, a.hi, 0.5 * kPi, 2.0 * kPi)) r.hi = 1.0;
   if (contains_mod(a.lo, a.hi, -0.5 * kPi, 2.0 * kPi)) r.lo = -1.0;
@@ -119,7 +154,7 @@ Interval sin_iv(Interval a) {
 }
 Interval cos_iv(Interval a) {
   if (!(a.hi - a.lo < 2.0 * kPi)) return {-1.0, 1.0};
-  double c0 = std::cos(a.lo), c1 = std::cos(a.hi);
+  double c0 = cos_n(a.lo), c1 = cos_n(a.hi);
   Interval r{down2(std::fmin(c0, c1)), up2(std::fmax(c0, c1))};
   if (contains_mod(a.lo, a.hi, 0.0, 2.0 * kPi)) r.hi = 1.0;
   if (contains_mod(a.lo, a.hi, kPi, 2.0 * kPi)) r.lo = -1.0;
@@ -127,9 +162,9 @@ Interval cos_iv(Interval a) {
 }
 Interval tan_iv(Interval a) {
   if (!(a.hi - a.lo < kPi) || contains_mod(a.lo, a.hi, 0.5 * kPi, kPi)) return {-kInf, kInf};
-  return {down2(std::tan(a.lo)), up2(std::tan(a.hi))};
+  return {down2(tan_n(a.lo)), up2(tan_n(a.hi))};
 }
-Interval atan_iv(Interval a) { return {down2(std::atan(a.lo)), up2(std::atan(a.hi))}; }
+Interval atan_iv(Interval a) { return {down2(atan_n(a.lo)), up2(atan_n(a.hi))}; }
 Interval abs_iv(Interval a) {
   if (a.lo >= 0.0) return a;
   if (a.hi <= 0.0) return {-a.hi, -a.lo};
@@ -142,10 +177,7 @@ Interval pow_iv(Interval a, Interval b) {
   return exp_iv(mul(b, l));
 }
 
-}  // namespace
-
-namespace iv {
-Interval apply(Op op, Interval a, Interval b, int n) {
+Interval apply_up(Op op, Interval a, Interval b, int n) {
   switch (op) {
     case Op::Const:
     case Op::VarX:
@@ -171,10 +203,19 @@ Interval apply(Op op, Interval a, Interval b, int n) {
   }
   return Interval::empty();
 }
+
+}  // namespace
+
+namespace iv {
+Interval apply(Op op, Interval a, Interval b, int n) {
+  RoundUpward up;
+  return apply_up(op, a, b, n);
+}
 }  // namespace iv
 
 Interval eval_interval(const Expr& e, Interval x, Interval y, Interval z) {
   std::vector<Interval> v(e.nodes.size());
+  RoundUpward up;
   for (size_t i = 0; i < e.nodes.size(); ++i) {
     const Node& nd = e.nodes[i];
     Interval a = nd.a >= 0 ? v[nd.a] : Interval{};
@@ -184,7 +225,7 @@ Interval eval_interval(const Expr& e, Interval x, Interval y, Interval z) {
       case Op::VarX: v[i] = x; break;
       case Op::VarY: v[i] = y; break;
       case Op::VarZ: v[i] = z; break;
-      default: v[i] = iv::apply(nd.op, a, b, nd.n); break;
+      default: v[i] = apply_up(nd.op, a, b, nd.n); break;
     }
     // An empty subexpression makes F undefined on the whole box.
     if (v[i].is_empty()) return Interval::empty();
