@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "app/args.h"
+#include "app/bench_common.h"
 #include "app/commands.h"
 #include "render/device_eval.h"
 
@@ -32,21 +33,6 @@ const Surface kSurfaces[] = {
      "(x^2 + y^2 + z^2 - 1.3)^2 - ((3*1.3 - 1)/(3 - 1.3)) * (1 - z - sqrt(2)*x) * (1 - z + sqrt(2)*x) * "
      "(1 + z + sqrt(2)*y) * (1 + z - sqrt(2)*y)"},
 };
-
-std::string shell_line(const char* cmd) {
-  std::string out;
-  if (FILE* p = popen(cmd, "r")) {
-    char buf[256];
-    while (fgets(buf, sizeof buf, p)) out += buf;
-    pclose(p);
-  }
-  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
-  return out.empty() ? "unknown" : out;
-}
-
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 }  // namespace
 
@@ -72,11 +58,7 @@ int cmd_bench_eval(int argc, char** argv) {
     b.hi = b.lo + glm::vec3(w(rng), w(rng), w(rng));
   }
 
-  std::string json = "{\n  \"device\": \"" + ctx.info().name + "\",\n  \"driver\": \"" + ctx.info().driver +
-                     "\",\n  \"commit\": \"" + shell_line("git rev-parse --short HEAD 2>/dev/null") +
-                     "\",\n  \"date\": \"" + shell_line("date -u +%Y-%m-%dT%H:%M:%SZ") +
-                     "\",\n  \"mesa_shader_cache_disabled\": " +
-                     (getenv("MESA_SHADER_CACHE_DISABLE") ? "true" : "false") + ",\n  \"results\": [\n";
+  std::string json = "{\n" + run_metadata_json(ctx) + ",\n  \"results\": [\n";
   std::printf("%-8s %-6s %12s %12s %14s %14s\n", "surface", "widen", "Mevals/s", "device ms", "compile ms",
               "1st dispatch");
   bool first = true;
@@ -113,9 +95,7 @@ int cmd_bench_eval(int argc, char** argv) {
   json += "\n  ]\n}\n";
   std::error_code ec;
   std::filesystem::remove_all(fresh, ec);
-  std::filesystem::path p(out_path);
-  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path());
-  std::ofstream(out_path) << json;
+  write_text_file(out_path, json);
   std::printf("wrote %s\n", out_path.c_str());
   return 0;
 }

@@ -4,4 +4,5 @@ int cmd_render(int argc, char** argv);
 int cmd_eval(int argc, char** argv);
 int cmd_devices(int argc, char** argv);
 int cmd_bench_eval(int argc, char** argv);
+int cmd_bench(int argc, char** argv);
 }  // namespace beamcast::app

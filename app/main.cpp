@@ -16,6 +16,7 @@ static const char* kUsage =
     "                  [--widen fast|exact] [--device NAME|INDEX] [--validate]\n"
     "  beamcast eval --expr F --box x0,x1,y0,y1,z0,z1 [--cpu] [--device D] [--validate]\n"
     "  beamcast devices\n"
+    "  beamcast bench [--suite methods|tiles] [--frames N] [--width N] [--scenes DIR] [--out DIR]\n"
     "  beamcast bench-eval [--boxes N] [--repeat N] [--out FILE]   interval evaluations/s\n";
 
 int main(int argc, char** argv) {
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
     if (cmd == "eval") return app::cmd_eval(argc, argv);
     if (cmd == "devices") return app::cmd_devices(argc, argv);
     if (cmd == "bench-eval") return app::cmd_bench_eval(argc, argv);
+    if (cmd == "bench") return app::cmd_bench(argc, argv);
     throw Error(ErrorKind::Usage, "unknown command '" + cmd + "'\n" + kUsage);
   } catch (const ParseError& e) {
     std::cerr << "beamcast: formula error: " << e.what() << "\n";

@@ -15,7 +15,7 @@
 // bisecting further in depth no longer tightens the world box. The first
 // small piece that passes is the beam's approximation of the surface.
 // A piece the natural interval extension keeps is confirmed with the
-// mean-value form (shaders/common/mvf.glsl), whose excess shrinks with the
+// mean-value form (see mean_value_in_beam), whose excess shrinks with the
 // square of the box: without it a one-pixel beam's piece can pass 20-30
 // piece lengths in front of the surface, fattening silhouettes and leaving
 // the depth to a long search.
@@ -38,54 +38,51 @@ layout(push_constant) uniform P { BeamPass bp; };
 // 24 levels keep node offsets exact in float (as in ray_search.glsl).
 const uint kMaxLevel = 24u;
 
-#include "common/mvf.glsl"
-
 uint g_interval_evals = 0u, g_mean_value_evals = 0u;
 
-// World position of beam coordinates (sx, sy, w), as an interval box.
-void unproject(vec2 SX, vec2 SY, vec2 W, out vec2 X, out vec2 Y, out vec2 Z) {
+// A beam's world points are A + w B with A, B interval vectors fixed per beam:
+// perspective A = E, B = f + sx*k*a*r + sy*k*u; orthographic A = E +
+// sx*(h/2)*a*r + sy*(h/2)*u, B = f. Computed once per beam, outside the
+// depth search.
+struct BeamRays {
+  vec2 ax, ay, az, bx, by, bz;
+};
+BeamRays beam_rays(vec2 SX, vec2 SY) {
   float ka = fp.forward.w * fp.right.w, k = fp.forward.w;
   vec3 e = fp.eye.xyz, f = fp.forward.xyz, r = fp.right.xyz, u = fp.up.xyz;
-  if (fp.eye.w == 0.0) {  // perspective: E + w * (f + sx*k*a*r + sy*k*u)
-    X = i_add(vec2(e.x), i_mul(W, i_add(vec2(f.x), i_add(i_mul(SX, vec2(ka * r.x)), i_mul(SY, vec2(k * u.x))))));
-    Y = i_add(vec2(e.y), i_mul(W, i_add(vec2(f.y), i_add(i_mul(SX, vec2(ka * r.y)), i_mul(SY, vec2(k * u.y))))));
-    Z = i_add(vec2(e.z), i_mul(W, i_add(vec2(f.z), i_add(i_mul(SX, vec2(ka * r.z)), i_mul(SY, vec2(k * u.z))))));
-  } else {  // orthographic: E + sx*(h/2)*a*r + sy*(h/2)*u + w*f
-    X = i_add(i_add(vec2(e.x), i_mul(W, vec2(f.x))), i_add(i_mul(SX, vec2(ka * r.x)), i_mul(SY, vec2(k * u.x))));
-    Y = i_add(i_add(vec2(e.y), i_mul(W, vec2(f.y))), i_add(i_mul(SX, vec2(ka * r.y)), i_mul(SY, vec2(k * u.y))));
-    Z = i_add(i_add(vec2(e.z), i_mul(W, vec2(f.z))), i_add(i_mul(SX, vec2(ka * r.z)), i_mul(SY, vec2(k * u.z))));
-  }
+  vec3 lat0 = vec3(ka * r.x, ka * r.y, ka * r.z), lat1 = vec3(k * u.x, k * u.y, k * u.z);
+  vec2 ox = i_add(i_mul(SX, vec2(lat0.x)), i_mul(SY, vec2(lat1.x)));
+  vec2 oy = i_add(i_mul(SX, vec2(lat0.y)), i_mul(SY, vec2(lat1.y)));
+  vec2 oz = i_add(i_mul(SX, vec2(lat0.z)), i_mul(SY, vec2(lat1.z)));
+  if (fp.eye.w == 0.0)
+    return BeamRays(vec2(e.x), vec2(e.y), vec2(e.z), i_add(vec2(f.x), ox), i_add(vec2(f.y), oy), i_add(vec2(f.z), oz));
+  return BeamRays(i_add(vec2(e.x), ox), i_add(vec2(e.y), oy), i_add(vec2(e.z), oz), vec2(f.x), vec2(f.y), vec2(f.z));
 }
 
 vec2 iv_dot(vec2 ax, vec2 ay, vec2 az, vec3 v) {
   return i_add(i_add(i_mul(ax, vec2(v.x)), i_mul(ay, vec2(v.y))), i_mul(az, vec2(v.z)));
 }
+vec2 iv_dot2(vec2 ax, vec2 ay, vec2 az, vec2 bx, vec2 by, vec2 bz) {
+  return i_add(i_add(i_mul(ax, bx), i_mul(ay, by)), i_mul(az, bz));
+}
 
 // The mean-value form of G = F o P^-1 in the beam's own coordinates: with
-// grad F over the piece's world box B, G's partial derivatives are
-// dG/dw = grad F . d(sx, sy) (perspective; f orthographic), dG/dsx =
-// grad F . r * k*a*w (k*a orthographic), dG/dsy = grad F . u * k*w (k), and
+// grad F over the piece's world box, G's partial derivatives are
+// dG/dw = grad F . B, dG/dsx = grad F . r * k*a*w (k*a orthographic), dG/dsy =
+// grad F . u * k*w (k), and
 //   G(S) is inside G(m) + dG/dw (W - m_w) + dG/dsx (SX - m_sx) + dG/dsy (SY - m_sy).
 // The widths are the beam's (a sample by a sample by the piece's depth), not
 // the world box's, which for a slanted beam is several times wider.
-vec2 mean_value_in_beam(vec2 SX, vec2 SY, vec2 W, IG g) {
+vec2 mean_value_in_beam(vec2 SX, vec2 SY, vec2 W, BeamRays br, IG g) {
   float ka = fp.forward.w * fp.right.w, k = fp.forward.w;
-  vec3 f = fp.forward.xyz, r = fp.right.xyz, u = fp.up.xyz;
-  vec2 gr = iv_dot(g.x, g.y, g.z, r), gu = iv_dot(g.x, g.y, g.z, u), gf = iv_dot(g.x, g.y, g.z, f);
-  vec2 dw, dsx, dsy;
-  if (fp.eye.w == 0.0) {
-    dw = i_add(gf, i_add(i_mul(SX, i_mul(gr, vec2(ka))), i_mul(SY, i_mul(gu, vec2(k)))));
-    dsx = i_mul(i_mul(gr, vec2(ka)), W);
-    dsy = i_mul(i_mul(gu, vec2(k)), W);
-  } else {
-    dw = gf;
-    dsx = i_mul(gr, vec2(ka));
-    dsy = i_mul(gu, vec2(k));
-  }
+  vec2 gr = iv_dot(g.x, g.y, g.z, fp.right.xyz), gu = iv_dot(g.x, g.y, g.z, fp.up.xyz);
+  vec2 dw = iv_dot2(g.x, g.y, g.z, br.bx, br.by, br.bz);
+  vec2 scale = fp.eye.w == 0.0 ? W : vec2(1.0);
+  vec2 dsx = i_mul(i_mul(gr, vec2(ka)), scale), dsy = i_mul(i_mul(gu, vec2(k)), scale);
   vec3 m = vec3(0.5 * (SX.x + SX.y), 0.5 * (SY.x + SY.y), 0.5 * (W.x + W.y));
-  vec2 MX, MY, MZ;
-  unproject(vec2(m.x), vec2(m.y), vec2(m.z), MX, MY, MZ);  // a tiny box around P^-1(m)
-  vec2 gm = bc_f_interval(MX, MY, MZ);
+  BeamRays mr = beam_rays(vec2(m.x), vec2(m.y));  // a tiny box around P^-1(m)
+  vec2 gm = bc_f_interval(i_add(mr.ax, i_mul(vec2(m.z), mr.bx)), i_add(mr.ay, i_mul(vec2(m.z), mr.by)),
+                          i_add(mr.az, i_mul(vec2(m.z), mr.bz)));
   if (iv_is_empty(gm)) return IV_ENTIRE;
   return i_add(gm, i_add(i_add(i_mul(dw, i_sub(W, vec2(m.z))), i_mul(dsx, i_sub(SX, vec2(m.x)))),
                          i_mul(dsy, i_sub(SY, vec2(m.y)))));
@@ -93,9 +90,8 @@ vec2 mean_value_in_beam(vec2 SX, vec2 SY, vec2 W, IG g) {
 
 // Whether the frustum piece of normalised rectangle SX x SY and depths W may
 // hold surface: it meets the scene box and F's enclosure there holds 0.
-bool piece_may_hold_surface(vec2 SX, vec2 SY, vec2 W) {
-  vec2 X, Y, Z;
-  unproject(SX, SY, W, X, Y, Z);
+bool piece_may_hold_surface(vec2 SX, vec2 SY, vec2 W, BeamRays br) {
+  vec2 X = i_add(br.ax, i_mul(W, br.bx)), Y = i_add(br.ay, i_mul(W, br.by)), Z = i_add(br.az, i_mul(W, br.bz));
   // Clip to the scene box: points outside are never surface.
   bool inside = X.x >= fp.box_lo.x && X.y <= fp.box_hi.x && Y.x >= fp.box_lo.y && Y.y <= fp.box_hi.y &&
                 Z.x >= fp.box_lo.z && Z.y <= fp.box_hi.z;
@@ -106,18 +102,16 @@ bool piece_may_hold_surface(vec2 SX, vec2 SY, vec2 W) {
   g_interval_evals++;
   vec2 range = bc_f_interval(X, Y, Z);
   if (iv_is_empty(range) || !iv_has_zero(range)) return false;
-  if (fp.beam.z == 0.0) return true;
-  // Confirm with the mean-value form: in the beam's coordinates when the
-  // whole piece is inside the scene box (its gradient bound covers the piece),
-  // else over the clipped world box.
+  // Confirm with the mean-value form in the beam's coordinates, where the
+  // whole piece is inside the scene box (so the gradient bound over the box
+  // covers the piece); pieces on the box's boundary keep the natural answer.
+  // (Each evaluator call is inlined by the compiler: one call site each keeps
+  // lavapipe's pipeline compile short.)
+  if (fp.beam.z == 0.0 || !inside) return true;
   g_mean_value_evals++;
-  if (inside) {
-    IG g = bc_f_interval_gradient(X, Y, Z);
-    if (bc_empty) return true;  // partly outside F's domain: the natural extension decides
-    range = mean_value_in_beam(SX, SY, W, g);
-  } else {
-    range = bc_f_mean_value(X, Y, Z);
-  }
+  IG g = bc_f_interval_gradient(X, Y, Z);
+  if (bc_empty) return true;  // partly outside F's domain: the natural extension decides
+  range = mean_value_in_beam(SX, SY, W, br, g);
   return !iv_is_empty(range) && iv_has_zero(range);
 }
 
@@ -153,6 +147,7 @@ void main() {
   // Its width at depth w: w * slope (perspective) or slope (orthographic).
   float slope = max((SX.y - SX.x) * fp.forward.w * fp.right.w, (SY.y - SY.x) * fp.forward.w);
   bool ortho = fp.eye.w != 0.0;
+  BeamRays br = beam_rays(SX, SY);
 
   float w0 = max(w_start, fp.tol.z), w1 = fp.tol.w;
   // First segment: the whole range on the first grid; for a child, its
@@ -172,7 +167,7 @@ void main() {
         piece = vec2(wa, w1);
         break;
       }
-      if (piece_may_hold_surface(SX, SY, vec2(dn(wa), up(wb)))) {
+      if (piece_may_hold_surface(SX, SY, vec2(dn(wa), up(wb)), br)) {
         float width = ortho ? slope : slope * max(wa, 0.0);
         if (w <= fp.beam.x * width || level >= kMaxLevel) {
           piece = vec2(wa, wb);

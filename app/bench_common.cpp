@@ -1,0 +1,54 @@
+#include "app/bench_common.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "util/error.h"
+
+namespace beamcast::app {
+
+std::string shell_line(const char* cmd) {
+  std::string out;
+  if (FILE* p = popen(cmd, "r")) {
+    char buf[256];
+    if (fgets(buf, sizeof buf, p)) out = buf;
+    pclose(p);
+  }
+  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
+  return out.empty() ? "unknown" : out;
+}
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string run_metadata_json(const vk::Context& ctx) {
+  auto q = [](const std::string& s) {
+    std::string o = "\"";
+    for (char c : s)
+      if (c == '"' || c == '\\') o += std::string("\\") + c;
+      else if (static_cast<unsigned char>(c) >= 0x20) o += c;
+    return o + "\"";
+  };
+  bool dirty = shell_line("git status --porcelain --untracked-files=no 2>/dev/null | head -1") != "unknown";
+  return "  \"device\": " + q(ctx.info().name) + ",\n  \"driver\": " + q(ctx.info().driver) +
+         ",\n  \"commit\": " + q(shell_line("git rev-parse --short HEAD 2>/dev/null")) +
+         ",\n  \"tree_dirty\": " + (dirty ? "true" : "false") +
+         ",\n  \"date\": " + q(shell_line("date -u +%Y-%m-%dT%H:%M:%SZ")) + ",\n  \"host\": " +
+         q(shell_line("uname -nm")) + ",\n  \"cpu\": " +
+         q(shell_line("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'")) +
+         ",\n  \"mesa_shader_cache_disabled\": " + (std::getenv("MESA_SHADER_CACHE_DISABLE") ? "true" : "false");
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  std::filesystem::path p(path);
+  std::error_code ec;
+  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path(), ec);
+  std::ofstream out(path);
+  out << text;
+  if (ec || !out) throw Error(ErrorKind::Io, path + ": could not write");
+}
+
+}  // namespace beamcast::app

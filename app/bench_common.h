@@ -1,0 +1,19 @@
+// What every benchmark records beside its numbers: device, driver, commit,
+// whether the working tree had changes, date, host, and whether Mesa's shader
+// cache was off (so first-compile costs are honest).
+#pragma once
+#include <chrono>
+#include <string>
+
+#include "vk/context.h"
+
+namespace beamcast::app {
+
+std::string shell_line(const char* cmd);  // first line of a command's output, or "unknown"
+double ms_since(std::chrono::steady_clock::time_point t0);
+// `"device": ..., "driver": ..., ...` (JSON members, no braces).
+std::string run_metadata_json(const vk::Context& ctx);
+// Writes `text` to `path`, creating its folder; throws Error(Io) naming the path.
+void write_text_file(const std::string& path, const std::string& text);
+
+}  // namespace beamcast::app
