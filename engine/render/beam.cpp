@@ -20,7 +20,9 @@
 // piece (a coarser, still conservative answer) and the stats count it.
 // Expensive, long-lived: the three pipelines (per formula). Per image size:
 // the queue, samples and argument buffers and the descriptor sets. Per frame:
-// the frame parameters and the recorded command buffer.
+// the frame parameters and the recorded command buffer. Shading runs in two
+// passes: every pixel, then (indirect, compacted) the few whose centre ray
+// needs the interval search, so that search runs on full subgroups.
 #include "render/beam.h"
 
 #include <chrono>
@@ -50,11 +52,17 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   };
   cast_ = build("beam/cast.comp", {Evaluator::Interval, Evaluator::IntervalGradient}, {kU, kS, kS, kS}, "cast");
   args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args");
-  CompileResult spv = compile_compute(
-      assemble_shader(e, "beam/shade.comp", {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, so),
-      "beam/shade.comp");
-  from_cache_ = from_cache_ && spv.from_cache;
-  shade_ = std::make_unique<vk::Kernel>(ctx, spv.spirv, std::vector<VkDescriptorType>{kU, kS, kS, kS}, "shade");
+  for (int pass = 0; pass < 2; ++pass) {
+    ShaderOptions sso = so;
+    sso.defines.emplace_back("BC_FALLBACK_PASS", std::to_string(pass));
+    CompileResult spv = compile_compute(
+        assemble_shader(e, "beam/shade.comp", {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, sso),
+        "beam/shade.comp");
+    from_cache_ = from_cache_ && spv.from_cache;
+    (pass == 0 ? shade_ : shade_fallback_) = std::make_unique<vk::Kernel>(
+        ctx, spv.spirv, std::vector<VkDescriptorType>{kU, kS, kS, kS, kS}, pass == 0 ? "shade" : "shade fallback",
+        static_cast<uint32_t>(sizeof(gpu::BeamPass)));
+  }
   args_ = std::make_unique<vk::Buffer>(ctx, gpu::kMaxBeamLevels * sizeof(glm::uvec4),
                                        VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT);
   compile_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -68,7 +76,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   const uint32_t tile = opts_.tile * spp;              // first-grid beam side, in samples
   uint32_t levels = 1;
   while ((tile >> (levels - 1)) > 1) ++levels;
-  if (levels > gpu::kMaxBeamLevels) throw Error(ErrorKind::Usage, "beam tile too large");
+  if (levels >= gpu::kFallbackSlot) throw Error(ErrorKind::Usage, "beam tile too large");
   const uint32_t tiles_x = (ws + tile - 1) / tile, tiles_y = (hs + tile - 1) / tile;
   const uint32_t capacity = ws * hs;  // cells of the finest grid: bounds every grid
 
@@ -86,7 +94,8 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   if (bound_params_ != &params || bound_pixels_ != &pixels || bound_counters_ != &counters) {
     cast_->bind({&params, queue_.get(), &counters, samples_.get()});
     args_kernel_->bind({&counters, args_.get()});
-    shade_->bind({&params, &pixels, &counters, samples_.get()});
+    shade_->bind({&params, &pixels, &counters, samples_.get(), queue_.get()});
+    shade_fallback_->bind({&params, &pixels, &counters, samples_.get(), queue_.get()});
     bound_params_ = &params;
     bound_pixels_ = &pixels;
     bound_counters_ = &counters;
@@ -106,7 +115,14 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     else rec.dispatch_indirect(*cast_, *args_, l * sizeof(glm::uvec4), &bp, label);
     if (l + 1 < levels) rec.dispatch(*args_kernel_, {1, 1, 1}, &bp, "args");
   }
-  rec.dispatch(*shade_, {width, height, 1}, nullptr, "shade");
+  // Shading, then the pixels it deferred (their count -> indirect arguments).
+  gpu::BeamPass sp{};
+  sp.level = glm::uvec4(0, 1, 0, 1);
+  sp.queue = glm::uvec4(0, 0, capacity, tiles_x);
+  rec.dispatch(*shade_, {width, height, 1}, &sp, "shade");
+  sp.level.x = gpu::kFallbackSlot - 1;  // args.comp writes slot level.x + 1
+  rec.dispatch(*args_kernel_, {1, 1, 1}, &sp, "args");
+  rec.dispatch_indirect(*shade_fallback_, *args_, gpu::kFallbackSlot * sizeof(glm::uvec4), &sp, "shade fallback");
 }
 
 std::vector<uint64_t> BeamScheduler::beams_per_level(const uint32_t* counters) const {

@@ -11,12 +11,15 @@
 // within the piece. Where the centre ray finds no root
 // close to the piece (a feature thinner than the beam), the piece's middle
 // is the depth. Coverage is the fraction of hit samples, the colour the
-// coverage-weighted shade over the background.
+// coverage-weighted shade over the background. Pixels that need the interval
+// search are shaded in a second, compacted pass (see main).
 layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
 layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
 layout(std430, set = 0, binding = 1) writeonly buffer Out { Pixel pixels[]; };
 layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
 layout(std430, set = 0, binding = 3) readonly buffer S { vec2 samples[]; };
+layout(std430, set = 0, binding = 4) buffer Q { uvec2 queue[]; };  // pixels deferred to the fallback pass
+layout(push_constant) uniform P { BeamPass bp; };
 
 #include "common/ray_search.glsl"
 
@@ -31,8 +34,21 @@ float bisect_to_resolution(vec3 o, vec3 d, float ta, float tb, float fa) {
 }
 
 void main() {
-  uvec2 px = gl_GlobalInvocationID.xy;
-  if (px.x >= fp.size.x || px.y >= fp.size.y) return;
+  // Pass 0: every pixel (2D grid). A pixel with a sample that needs the
+  // interval search is appended to the fallback queue instead of being
+  // written. Pass 1: the queued pixels only (1D, indirect), with the search.
+  // Divergence costs per subgroup, so the rare search runs on full subgroups.
+  const bool fallback_pass = BC_FALLBACK_PASS == 1;  // two pipelines: pass 0 holds no search code
+  uvec2 px;
+  if (fallback_pass) {
+    uint q = gl_WorkGroupID.x * (kLocalSide2D * kLocalSide2D) + gl_LocalInvocationIndex;
+    if (q >= min(counters[kCounterQueue + kFallbackSlot], bp.queue.z)) return;
+    uint idx = queue[q].x;
+    px = uvec2(idx % fp.size.x, idx / fp.size.x);
+  } else {
+    px = gl_GlobalInvocationID.xy;
+    if (px.x >= fp.size.x || px.y >= fp.size.y) return;
+  }
   uint s = fp.size.z;
   vec3 rgb = vec3(0.0);
   float hits = 0.0, zmin = uintBitsToFloat(0x7f800000u);
@@ -62,7 +78,21 @@ void main() {
             fa = fb;
             if (k > 0) step *= 2.0;
           }
-          if (t < 0.0 && a <= min(piece.y, t1)) t = search(o, d, a, min(piece.y, t1));
+          if (t < 0.0 && a <= min(piece.y, t1)) {
+#if BC_FALLBACK_PASS
+            t = search(o, d, a, min(piece.y, t1));
+#else
+            // Defer the whole pixel to pass 1 (the queue holds every pixel,
+            // so it cannot be full; if it were, the piece's middle stays).
+            uint slot = atomicAdd(counters[kCounterQueue + kFallbackSlot], 1u);
+            if (slot < bp.queue.z) {
+              queue[slot] = uvec2(px.y * fp.size.x + px.x, 0u);
+              flush_counters();
+              return;
+            }
+            atomicAdd(counters[kCounterOverflow], 1u);
+#endif
+          }
         }
       }
       if (t < 0.0) t = 0.5 * (piece.x + piece.y);

@@ -33,6 +33,8 @@ BC_CONST kCounterQueue = 8;      // + level: beams pushed into the queue of that
 // Grids of the beam caster: 16-sample tiles refine to 1 sample in 5 levels;
 // 16 slots leave room for 2^15-sample tiles.
 BC_CONST kMaxBeamLevels = 16;
+// Queue-count slot of the shading fallback queue (no grid uses the last level).
+BC_CONST kFallbackSlot = kMaxBeamLevels - 1;
 BC_CONST kCounterLevelEvals = kCounterQueue + kMaxBeamLevels;  // + level: interval evaluations of that grid
 BC_CONST kCounterCount = kCounterLevelEvals + kMaxBeamLevels;
 
