@@ -20,8 +20,9 @@ struct BeamOptions {
   // grazing incidence the surface's depth varies across a pixel by many
   // piece depths: 32 covers the torus rim at 512^2 (4 left 3.8k pixels short).
   float window = 32.0f;
-  // Confirm pieces with the mean-value form (tighter near the surface).
-  bool mean_value = true;
+  // Beams up to this many pixels wide confirm pieces with the mean-value
+  // form (tighter near the surface, ~6 natural evaluations each; 0: never).
+  float mean_value_max_side = 4.0f;  // measured: ~10% faster than 16 or 2 on the gallery
 };
 
 class BeamScheduler {

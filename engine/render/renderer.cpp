@@ -101,7 +101,7 @@ RenderResult Renderer::render(const Scene& scene) {
   wmax = wmax + 1e-6 * std::fabs(wmax) + 1e-30;
   fp.tol = gpu::vec4(static_cast<float>(opts_.depth_tol), static_cast<float>(opts_.budget),
                      static_cast<float>(wmin), static_cast<float>(wmax));
-  fp.beam = gpu::vec4(opts_.beam.precision, opts_.beam.window, opts_.beam.mean_value ? 1.0f : 0.0f, 0.0f);
+  fp.beam = gpu::vec4(opts_.beam.precision, opts_.beam.window, opts_.beam.mean_value_max_side * side, 0.0f);
 
   vk::Recorder rec(ctx_);
   rec.fill(*counters_, 0);

@@ -14,8 +14,8 @@
 // is at most `precision` times the beam's width at that depth, since
 // bisecting further in depth no longer tightens the world box. The first
 // small piece that passes is the beam's approximation of the surface.
-// A piece the natural interval extension keeps is confirmed with the
-// mean-value form (see mean_value_in_beam), whose excess shrinks with the
+// A piece the natural interval extension keeps is confirmed, on beams up to
+// fp.beam.z samples wide, with the mean-value form (see mean_value_in_beam), whose excess shrinks with the
 // square of the box: without it a one-pixel beam's piece can pass 20-30
 // piece lengths in front of the surface, fattening silhouettes and leaving
 // the depth to a long search.
@@ -107,7 +107,7 @@ bool piece_may_hold_surface(vec2 SX, vec2 SY, vec2 W, BeamRays br) {
   // covers the piece); pieces on the box's boundary keep the natural answer.
   // (Each evaluator call is inlined by the compiler: one call site each keeps
   // lavapipe's pipeline compile short.)
-  if (fp.beam.z == 0.0 || !inside) return true;
+  if (float(bp.level.y) > fp.beam.z || !inside) return true;
   g_mean_value_evals++;
   IG g = bc_f_interval_gradient(X, Y, Z);
   if (bc_empty) return true;  // partly outside F's domain: the natural extension decides

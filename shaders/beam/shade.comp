@@ -3,12 +3,13 @@
 // (the beam proved the surface may be in its frustum, even where it misses
 // the sample's centre ray). Its depth is refined along the centre ray from
 // the piece's near end: F is sampled on the centre ray at steps of one piece
-// length, then doubling, through the piece and a window past it (at grazing
-// incidence the centre ray's root can lie many piece lengths behind the
-// nearest point of the frustum), and the first sign change is refined by
-// bisection to float resolution. With no sign change (a zero without one,
-// such as F = G^2), the interval search of shaders/common/ray_search.glsl
-// within the piece. Where the centre ray finds no root
+// length through the piece and a window past it (at grazing incidence the
+// centre ray's root can lie many piece lengths behind the nearest point of
+// the frustum), and the first sign change is refined by bisection to float
+// resolution. (Growing the steps was cheaper but jumped over lobes thinner
+// than a step, into a later root.) With no sign change (a zero without one,
+// such as F = G^2, or a lobe thinner than a step), the interval search of
+// shaders/common/ray_search.glsl over the window, in the fallback pass. Where the centre ray finds no root
 // close to the piece (a feature thinner than the beam), the piece's middle
 // is the depth. Coverage is the fraction of hit samples, the colour the
 // coverage-weighted shade over the background. Pixels that need the interval
@@ -70,17 +71,16 @@ void main() {
         float a = max(piece.x, t0), c = min(reach, t1), step = piece.y - piece.x;
         if (a <= c) {
           float ta = a, fa = f_at(o, d, a);
-          for (int k = 0; t < 0.0; ++k) {
+          while (t < 0.0) {
             float tb = min(ta + step, c), fb = f_at(o, d, tb);
             if (fa * fb <= 0.0) t = bisect_to_resolution(o, d, ta, tb, fa);
             if (tb >= c) break;
             ta = tb;
             fa = fb;
-            if (k > 0) step *= 2.0;
           }
-          if (t < 0.0 && a <= min(piece.y, t1)) {
+          if (t < 0.0) {
 #if BC_FALLBACK_PASS
-            t = search(o, d, a, min(piece.y, t1));
+            t = search(o, d, a, c);  // the interval search: the first root in the window, if any
 #else
             // Defer the whole pixel to pass 1 (the queue holds every pixel,
             // so it cannot be full; if it were, the piece's middle stays).

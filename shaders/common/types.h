@@ -54,7 +54,8 @@ struct FrameParams {
                     // z, w: smallest and largest view depth of the scene box's corners
   vec4 beam;        // x: precision-limit factor (a piece is small when its depth extent
                     //    is at most x times the beam's width there); y: centre-ray window;
-                    // z: 1 to confirm pieces with the mean-value form
+                    // z: beams up to this many samples wide confirm pieces with the
+                    //    mean-value form (0: never)
 };
 
 // Push constants of one beam-casting pass (shaders/beam/cast.comp, args.comp).
