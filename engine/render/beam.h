@@ -9,8 +9,9 @@
 namespace beamcast {
 
 struct BeamOptions {
-  // Side of the first grid's beams, in pixels (a power of two). 16 measured
-  // fastest on lavapipe for the gallery at 512^2 (`beamcast bench` compares).
+  // Side of the first grid's beams, in pixels (a power of two). On lavapipe
+  // at 512^2 (`beamcast bench --suite tiles`) 8 and 16 are within noise of
+  // each other and 32, 64 slower.
   uint32_t tile = 16;
   // A piece is small when its depth extent is at most this many times the
   // beam's width at that depth (DESIGN.md §1 "precision limit").
