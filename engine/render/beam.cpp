@@ -27,7 +27,7 @@
 
 #include <chrono>
 
-#include "codegen/compiler.h"
+#include "render/pass_kernel.h"
 #include "render/gpu_types.h"
 
 namespace beamcast {
@@ -43,25 +43,22 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   if (!(bo.precision > 0.0f) || !(bo.window >= 0.0f))
     throw Error(ErrorKind::Usage, "beam precision must be > 0 and window >= 0");
   auto t0 = std::chrono::steady_clock::now();
+  const uint32_t push = sizeof(gpu::BeamPass);
   auto build = [&](const char* pass, std::vector<Evaluator> evs, std::vector<VkDescriptorType> bindings,
-                   const char* name) {
-    CompileResult spv = compile_compute(assemble_shader(e, pass, evs, so), pass);
-    from_cache_ = from_cache_ && spv.from_cache;
-    return std::make_unique<vk::Kernel>(ctx, spv.spirv, std::move(bindings), name,
-                                        static_cast<uint32_t>(sizeof(gpu::BeamPass)));
+                   const char* name, const ShaderOptions& opts) {
+    PassKernel k = build_pass_kernel(ctx, e, pass, evs, opts, std::move(bindings), name, push);
+    from_cache_ = from_cache_ && k.spirv_from_cache;
+    return std::move(k.kernel);
   };
-  cast_ = build("beam/cast.comp", {Evaluator::Interval, Evaluator::IntervalGradient}, {kU, kS, kS, kS}, "cast");
-  args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args");
+  cast_ = build("beam/cast.comp", {Evaluator::Interval, Evaluator::IntervalGradient}, {kU, kS, kS, kS}, "cast", so);
+  args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args", so);
+  // Shading, in two pipelines: pass 0 without the interval search, pass 1 with it.
   for (int pass = 0; pass < 2; ++pass) {
     ShaderOptions sso = so;
     sso.defines.emplace_back("BC_FALLBACK_PASS", std::to_string(pass));
-    CompileResult spv = compile_compute(
-        assemble_shader(e, "beam/shade.comp", {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, sso),
-        "beam/shade.comp");
-    from_cache_ = from_cache_ && spv.from_cache;
-    (pass == 0 ? shade_ : shade_fallback_) = std::make_unique<vk::Kernel>(
-        ctx, spv.spirv, std::vector<VkDescriptorType>{kU, kS, kS, kS, kS}, pass == 0 ? "shade" : "shade fallback",
-        static_cast<uint32_t>(sizeof(gpu::BeamPass)));
+    (pass == 0 ? shade_ : shade_fallback_) =
+        build("beam/shade.comp", {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, {kU, kS, kS, kS, kS},
+              pass == 0 ? "shade" : "shade fallback", sso);
   }
   args_ = std::make_unique<vk::Buffer>(ctx, gpu::kMaxBeamLevels * sizeof(glm::uvec4),
                                        VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT);

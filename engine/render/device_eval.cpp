@@ -3,7 +3,7 @@
 #include <chrono>
 #include <cstring>
 
-#include "codegen/compiler.h"
+#include "render/pass_kernel.h"
 #include "render/gpu_types.h"
 
 namespace beamcast {
@@ -25,14 +25,12 @@ DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluato
   std::vector<Evaluator> evs = which == Evaluator::IntervalGradient
                                    ? std::vector<Evaluator>{Evaluator::Interval, Evaluator::IntervalGradient}
                                    : std::vector<Evaluator>{which};
-  std::string src = assemble_shader(e, "eval/eval.comp", evs, o);
-  CompileResult spv = compile_compute(src, "eval.comp");
-  from_cache_ = spv.from_cache;
-  kernel_ = std::make_unique<vk::Kernel>(
-      ctx, spv.spirv,
-      std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+  PassKernel k = build_pass_kernel(ctx, e, "eval/eval.comp", evs, o,
+                                   {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                                     VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-      "eval");
+                                   "eval");
+  kernel_ = std::move(k.kernel);
+  from_cache_ = k.spirv_from_cache;
   params_ = std::make_unique<vk::Buffer>(ctx, sizeof(gpu::EvalParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
   compile_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }

@@ -10,8 +10,7 @@
 #include <cstring>
 #include <sstream>
 
-#include "codegen/compiler.h"
-#include "codegen/glsl.h"
+#include "render/pass_kernel.h"
 #include "render/camera.h"
 #include "render/gpu_types.h"
 
@@ -36,15 +35,13 @@ Renderer::Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptio
   ShaderOptions so;
   so.widen_exact = opts.widen_exact;
   if (opts.method == Method::Ray) {
-    std::string src = assemble_shader(expr_, "ray/ray.comp",
-                                      {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, so);
-    CompileResult spv = compile_compute(src, "ray.comp");
-    from_cache_ = spv.from_cache;
-    ray_ = std::make_unique<vk::Kernel>(
-        ctx, spv.spirv,
-        std::vector<VkDescriptorType>{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+    PassKernel k = build_pass_kernel(ctx, expr_, "ray/ray.comp",
+                                     {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, so,
+                                     {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                                       VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-        "ray");
+                                     "ray");
+    ray_ = std::move(k.kernel);
+    from_cache_ = k.spirv_from_cache;
   } else {
     beam_ = std::make_unique<BeamScheduler>(ctx, expr_, so, opts.beam);
     from_cache_ = beam_->from_cache();

@@ -1,0 +1,23 @@
+// Builds the compute kernel of one pass for a formula: assemble the shader
+// (codegen/glsl.h), compile it at run time (codegen/compiler.h, SPIR-V cache),
+// create the pipeline (vk/compute.h). The one place every pass goes through.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "codegen/glsl.h"
+#include "vk/compute.h"
+
+namespace beamcast {
+
+struct PassKernel {
+  std::unique_ptr<vk::Kernel> kernel;
+  bool spirv_from_cache = false;
+};
+
+PassKernel build_pass_kernel(const vk::Context& ctx, const Expr& e, const std::string& pass,
+                             const std::vector<Evaluator>& evaluators, const ShaderOptions& so,
+                             std::vector<VkDescriptorType> bindings, const std::string& name, uint32_t push_bytes = 0);
+
+}  // namespace beamcast
