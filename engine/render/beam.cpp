@@ -52,13 +52,16 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   };
   cast_ = build("beam/cast.comp", {Evaluator::Interval, Evaluator::IntervalGradient}, {kU, kS, kS, kS}, "cast", so);
   args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args", so);
-  // Shading, in two pipelines: pass 0 without the interval search, pass 1 with it.
+  // Shading, in two pipelines: pass 0 without the interval search, pass 1
+  // with it, confirmed by the mean-value form along the ray.
   for (int pass = 0; pass < 2; ++pass) {
     ShaderOptions sso = so;
     sso.defines.emplace_back("BC_FALLBACK_PASS", std::to_string(pass));
+    sso.defines.emplace_back("BC_RAY_MEAN_VALUE", std::to_string(pass));
+    std::vector<Evaluator> evs = {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient};
+    if (pass == 1) evs.push_back(Evaluator::IntervalGradient);
     (pass == 0 ? shade_ : shade_fallback_) =
-        build("beam/shade.comp", {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, {kU, kS, kS, kS, kS},
-              pass == 0 ? "shade" : "shade fallback", sso);
+        build("beam/shade.comp", evs, {kU, kS, kS, kS, kS}, pass == 0 ? "shade" : "shade fallback", sso);
   }
   args_ = std::make_unique<vk::Buffer>(ctx, gpu::kMaxBeamLevels * sizeof(glm::uvec4),
                                        VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT);

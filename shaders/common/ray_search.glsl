@@ -61,7 +61,24 @@ vec2 f_on_segment(vec3 o, vec3 d, vec2 t) {
   vec2 Y = i_add(vec2(o.y), i_mul(t, vec2(d.y)));
   vec2 Z = i_add(vec2(o.z), i_mul(t, vec2(d.z)));
   g_interval_evals++;
-  return bc_f_interval(X, Y, Z);
+  vec2 f = bc_f_interval(X, Y, Z);
+#if BC_RAY_MEAN_VALUE
+  // Confirm with the mean-value form along the ray, G(t) = F(o + t d):
+  // G(T) is inside G(m) + (grad F(B) . d)(T - m). Its excess shrinks with the
+  // square of the segment, so leaves in front of the surface are rejected
+  // instead of piling up as candidates.
+  if (iv_is_empty(f) || !iv_has_zero(f)) return f;
+  IG g = bc_f_interval_gradient(X, Y, Z);
+  if (bc_empty) return f;
+  vec2 dg = i_add(i_add(i_mul(g.x, vec2(d.x)), i_mul(g.y, vec2(d.y))), i_mul(g.z, vec2(d.z)));
+  float m = 0.5 * (t.x + t.y);
+  vec2 gm = bc_f_interval(i_add(vec2(o.x), i_mul(vec2(m), vec2(d.x))), i_add(vec2(o.y), i_mul(vec2(m), vec2(d.y))),
+                          i_add(vec2(o.z), i_mul(vec2(m), vec2(d.z))));
+  if (iv_is_empty(gm)) return f;
+  vec2 mvf = i_add(gm, i_mul(dg, i_sub(t, vec2(m))));
+  f = vec2(max(f.x, mvf.x), min(f.y, mvf.y));
+#endif
+  return f;
 }
 
 float f_at(vec3 o, vec3 d, float t) {

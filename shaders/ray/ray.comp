@@ -8,6 +8,7 @@ layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
 layout(std430, set = 0, binding = 1) writeonly buffer Out { Pixel pixels[]; };
 layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
 
+#define BC_RAY_MEAN_VALUE 0  // the baseline keeps natural interval arithmetic
 #include "common/ray_search.glsl"
 
 void main() {
