@@ -50,7 +50,13 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     from_cache_ = from_cache_ && k.spirv_from_cache;
     return std::move(k.kernel);
   };
-  cast_ = build("beam/cast.comp", {Evaluator::Interval, Evaluator::IntervalGradient}, {kU, kS, kS, kS}, "cast", so);
+  for (int mv = 0; mv < 2; ++mv) {
+    ShaderOptions cso = so;
+    cso.defines.emplace_back("BC_CAST_MEAN_VALUE", std::to_string(mv));
+    std::vector<Evaluator> evs = {Evaluator::Interval};
+    if (mv) evs.push_back(Evaluator::IntervalGradient);
+    (mv ? cast_mean_value_ : cast_) = build("beam/cast.comp", evs, {kU, kS, kS, kS}, "cast", cso);
+  }
   args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args", so);
   // Shading, in two pipelines: pass 0 without the interval search, pass 1
   // with it, confirmed by the mean-value form along the ray.
@@ -93,6 +99,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   }
   if (bound_params_ != &params || bound_pixels_ != &pixels || bound_counters_ != &counters) {
     cast_->bind({&params, queue_.get(), &counters, samples_.get()});
+    cast_mean_value_->bind({&params, queue_.get(), &counters, samples_.get()});
     args_kernel_->bind({&counters, args_.get()});
     shade_->bind({&params, &pixels, &counters, samples_.get(), queue_.get()});
     shade_fallback_->bind({&params, &pixels, &counters, samples_.get(), queue_.get()});
@@ -111,8 +118,9 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     bp.queue = glm::uvec4((l % 2) * capacity, ((l + 1) % 2) * capacity, capacity, tiles_x);
     bp.grid = glm::uvec4(tiles_, ws, hs, 0);
     std::string label = "cast " + std::to_string(tile >> l) + (spp > 1 ? " samples" : " px");
-    if (l == 0) rec.dispatch(*cast_, {tiles_, 1, 1}, &bp, label);
-    else rec.dispatch_indirect(*cast_, *args_, l * sizeof(glm::uvec4), &bp, label);
+    const vk::Kernel& k = (tile >> l) <= opts_.mean_value_max_side * spp ? *cast_mean_value_ : *cast_;
+    if (l == 0) rec.dispatch(k, {tiles_, 1, 1}, &bp, label);
+    else rec.dispatch_indirect(k, *args_, l * sizeof(glm::uvec4), &bp, label);
     if (l + 1 < levels) rec.dispatch(*args_kernel_, {1, 1, 1}, &bp, "args");
   }
   // Shading, then the pixels it deferred (their count -> indirect arguments).

@@ -49,7 +49,7 @@ class BeamScheduler {
   BeamOptions opts_;
   double compile_ms_ = 0.0;
   bool from_cache_ = true;
-  std::unique_ptr<vk::Kernel> cast_, args_kernel_, shade_, shade_fallback_;
+  std::unique_ptr<vk::Kernel> cast_, cast_mean_value_, args_kernel_, shade_, shade_fallback_;
   std::unique_ptr<vk::Buffer> queue_, samples_, args_;
   // The frame the buffers and descriptor sets are set up for.
   uint32_t levels_ = 0, tiles_ = 0, capacity_ = 0;

@@ -15,7 +15,9 @@
 // bisecting further in depth no longer tightens the world box. The first
 // small piece that passes is the beam's approximation of the surface.
 // A piece the natural interval extension keeps is confirmed, on beams up to
-// fp.beam.z samples wide, with the mean-value form (see mean_value_in_beam), whose excess shrinks with the
+// fp.beam.z samples wide (their own pipeline, BC_CAST_MEAN_VALUE: the
+// inlined interval-gradient code slows every iteration of the search, so
+// wider beams run a pipeline without it), with the mean-value form (see mean_value_in_beam), whose excess shrinks with the
 // square of the box: without it a one-pixel beam's piece can pass 20-30
 // piece lengths in front of the surface, fattening silhouettes and leaving
 // the depth to a long search.
@@ -66,6 +68,7 @@ vec2 iv_dot2(vec2 ax, vec2 ay, vec2 az, vec2 bx, vec2 by, vec2 bz) {
   return i_add(i_add(i_mul(ax, bx), i_mul(ay, by)), i_mul(az, bz));
 }
 
+#if BC_CAST_MEAN_VALUE
 // The mean-value form of G = F o P^-1 in the beam's own coordinates: with
 // grad F over the piece's world box, G's partial derivatives are
 // dG/dw = grad F . B, dG/dsx = grad F . r * k*a*w (k*a orthographic), dG/dsy =
@@ -87,6 +90,7 @@ vec2 mean_value_in_beam(vec2 SX, vec2 SY, vec2 W, BeamRays br, IG g) {
   return i_add(gm, i_add(i_add(i_mul(dw, i_sub(W, vec2(m.z))), i_mul(dsx, i_sub(SX, vec2(m.x)))),
                          i_mul(dsy, i_sub(SY, vec2(m.y)))));
 }
+#endif
 
 // Whether the frustum piece of normalised rectangle SX x SY and depths W may
 // hold surface: it meets the scene box and F's enclosure there holds 0.
@@ -107,12 +111,16 @@ bool piece_may_hold_surface(vec2 SX, vec2 SY, vec2 W, BeamRays br) {
   // covers the piece); pieces on the box's boundary keep the natural answer.
   // (Each evaluator call is inlined by the compiler: one call site each keeps
   // lavapipe's pipeline compile short.)
+#if BC_CAST_MEAN_VALUE
   if (float(bp.level.y) > fp.beam.z || !inside) return true;
   g_mean_value_evals++;
   IG g = bc_f_interval_gradient(X, Y, Z);
   if (bc_empty) return true;  // partly outside F's domain: the natural extension decides
   range = mean_value_in_beam(SX, SY, W, br, g);
   return !iv_is_empty(range) && iv_has_zero(range);
+#else
+  return true;
+#endif
 }
 
 // Marks every sample of a square of the sample grid with a found piece: the
