@@ -18,6 +18,7 @@
 #include "app/bench_common.h"
 #include "app/commands.h"
 #include "render/device_eval.h"
+#include "render/gpu_types.h"
 
 namespace beamcast::app {
 
@@ -80,7 +81,7 @@ int cmd_bench_eval(int argc, char** argv) {
       }
       std::sort(t.begin(), t.end());
       double med = t[t.size() / 2];
-      double evals = static_cast<double>(boxes) * DeviceEvaluator::kThroughputEvals;
+      double evals = static_cast<double>(boxes) * gpu::kThroughputEvals;
       double rate = evals / (med * 1e-3) / 1e6;
       std::printf("%-8s %-6s %12.1f %12.3f %14.1f %14.1f\n", s.name, exact ? "exact" : "fast", rate, med, compile,
                   first_dispatch);

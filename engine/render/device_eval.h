@@ -32,7 +32,6 @@ class DeviceEvaluator {
   std::vector<glm::vec4> gradients(const std::vector<glm::vec3>& pts);
   double compile_ms() const { return compile_ms_; }
   bool spirv_from_cache() const { return from_cache_; }
-  static constexpr int kThroughputEvals = 64;  // must match shaders/eval/eval.comp
   double last_device_ms() const { return last_device_ms_; }
 
  private:

@@ -84,7 +84,7 @@ RenderResult Renderer::render(const Scene& scene) {
   fp.background = v4(a3(scene.shading.background), 1.0);
   fp.light = v4(glm::normalize(a3(scene.shading.light)), 0.0);
   uint32_t side = scene.image.beams_per_pixel == 4 ? 2u : 1u;
-  fp.size = glm::uvec4(W, H, side, 24);
+  fp.size = glm::uvec4(W, H, side, 0);
   // View depths of the scene box: every point of it lies between the depths
   // of its nearest and farthest corners (rounded outward for float).
   double wmin = INFINITY, wmax = -INFINITY;

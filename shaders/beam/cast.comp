@@ -37,8 +37,6 @@ layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
 layout(std430, set = 0, binding = 3) buffer S { vec2 samples[]; };   // found piece per sample; x < 0: none
 layout(push_constant) uniform P { BeamPass bp; };
 
-// 24 levels keep node offsets exact in float (as in ray_search.glsl).
-const uint kMaxLevel = 24u;
 
 uint g_interval_evals = 0u, g_mean_value_evals = 0u;
 
@@ -177,7 +175,7 @@ void main() {
       }
       if (piece_may_hold_surface(SX, SY, vec2(dn(wa), up(wb)), br)) {
         float width = ortho ? slope : slope * max(wa, 0.0);
-        if (w <= fp.beam.x * width || level >= kMaxLevel) {
+        if (w <= fp.beam.x * width || level >= kMaxSearchLevel) {
           piece = vec2(wa, wb);
           break;
         }

@@ -13,9 +13,6 @@
 // is the hit, refined by bisection on the sign of F; leaves that keep 0
 // without a sign change are candidates (see kCandidateWindow).
 
-// 24 levels: node offsets idx * width stay exact in float (idx < 2^24), so
-// neighbouring segments share their end point bit for bit.
-const uint kMaxLevel = 24u;
 // Sign-change refinement steps: a leaf is <= 2^-16 of its depth, so 8 halvings
 // reach 2^-24, float's own resolution of that depth.
 const int kRefineSteps = 8;
@@ -113,7 +110,7 @@ float search(vec3 o, vec3 d, float t0, float t1) {
     }
     vec2 f = f_on_segment(o, d, vec2(ta, tb));
     if (!iv_is_empty(f) && iv_has_zero(f)) {
-      if (w > fp.tol.x * max(ta, 0.0) && level < kMaxLevel) {
+      if (w > fp.tol.x * max(ta, 0.0) && level < kMaxSearchLevel) {
         n = 2u * n;  // descend, nearer half first
         continue;
       }

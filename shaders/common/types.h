@@ -22,6 +22,15 @@ BC_CONST kLocalSize1D = 64;
 // subgroup holds neighbouring pixels (less divergence).
 BC_CONST kLocalSide2D = 8;
 
+// Deepest level of a depth-first search along depth (ray segments and beam
+// pieces): at 24, node offsets idx * width stay exact in float (idx < 2^24),
+// so neighbouring pieces share their end point bit for bit.
+BC_CONST kMaxSearchLevel = 24;
+// Interval evaluations per invocation of the throughput mode of
+// shaders/eval/eval.comp (`beamcast bench-eval`): enough to hide the cost of
+// the invocation and its one store.
+BC_CONST kThroughputEvals = 64;
+
 // Slots of the counter buffer (uint atomics), read back for the statistics.
 BC_CONST kCounterIntervalEvals = 0;
 BC_CONST kCounterPointEvals = 1;
@@ -49,7 +58,7 @@ struct FrameParams {
   vec4 color;       // xyz: surface colour (linear)
   vec4 background;  // xyz: background colour (linear)
   vec4 light;       // xyz: unit direction towards the light
-  uvec4 size;       // x: width, y: height, z: samples per pixel side (1 or 2), w: max level
+  uvec4 size;       // x: width, y: height, z: samples per pixel side (1 or 2), w: unused
   vec4 tol;         // x: leaf depth extent relative to depth; y: search budget (nodes);
                     // z, w: smallest and largest view depth of the scene box's corners
   vec4 beam;        // x: precision-limit factor (a piece is small when its depth extent

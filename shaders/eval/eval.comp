@@ -30,10 +30,9 @@ void main() {
 #elif BC_EVAL_MODE == 2
   outputs[i] = bc_f_gradient(inputs[i].xyz);
 #else
-  const int kThroughputEvals = 64;
   vec4 lo = inputs[2 * i], hi = inputs[2 * i + 1];
   vec2 acc = IV_EMPTY;
-  for (int k = 0; k < kThroughputEvals; ++k) {
+  for (uint k = 0u; k < kThroughputEvals; ++k) {
     vec3 a = mix(lo.xyz, hi.xyz, float(k) / float(kThroughputEvals));
     vec3 b = mix(lo.xyz, hi.xyz, float(k + 1) / float(kThroughputEvals));
     vec2 r = bc_f_interval(vec2(a.x, b.x), vec2(a.y, b.y), vec2(a.z, b.z));
