@@ -257,5 +257,50 @@ TEST(BeamWorkMap, SumsToTheCountersAndFollowsTheSurface) {
   test::expect_no_validation();
 }
 
+// The centre-ray probe (shaders/beam/probe.comp) is a shortcut, not an
+// approximation: a sample it settles has a sign change of F on its centre
+// ray, so the beams alone would have hit it too. Against the same frames
+// with the probe off: the same coverage (up to samples where the float
+// sign change and the sound interval test disagree), the same depth on
+// fully covered pixels, and most hit samples settled by the probe.
+TEST(BeamProbe, SettlesSamplesWithoutChangingTheImage) {
+  for (const char* name : {"torus", "kummer", "barth"})
+    for (int bpp : {1, 4}) {
+      Scene s = load_scene(std::string(BC_SOURCE_DIR) + "/scenes/" + name + ".toml");
+      s.image.width = s.image.height = 128;
+      s.image.beams_per_pixel = bpp;
+      RenderOptions off;
+      off.beam.probe_side = 0;
+      RenderResult with = render(s), without = Renderer(test::device(), s, off).render(s);
+      ASSERT_EQ(without.stats.probe_resolved, 0u);
+      const size_t n = with.frame.depth.size();
+      size_t differ = 0, lost = 0, full = 0, depth_off = 0;
+      double hit_samples = 0;
+      for (size_t k = 0; k < n; ++k) {
+        float a = with.frame.rgba[4 * k + 3], b = without.frame.rgba[4 * k + 3];
+        hit_samples += b * bpp;
+        differ += a != b;
+        lost += a < b;
+        if (a == 1.0f && b == 1.0f) {
+          ++full;
+          double zw = with.frame.depth[k], zo = without.frame.depth[k];
+          depth_off += std::fabs(zw - zo) > 1e-4 * zo;
+        }
+      }
+      SCOPED_TRACE(std::string(name) + " bpp " + std::to_string(bpp));
+      EXPECT_EQ(lost, 0u) << "samples the beams hit are hit with the probe";
+      EXPECT_LE(differ, n / 1000) << "pixels whose coverage changed";
+      ASSERT_GT(full, n / 10);
+      EXPECT_LE(depth_off, full / 200) << "of " << full << " fully covered pixels";
+      // At 128^2 silhouettes are a large share of the hits: 49% on Barth's
+      // sextic, 76% at 512^2.
+      EXPECT_GT(static_cast<double>(with.stats.probe_resolved), 0.4 * hit_samples);
+      std::printf("%s bpp %d: %zu pixels differ, %zu of %zu full pixels differ in depth, %.0f%% settled\n", name, bpp,
+                  differ, depth_off, full, 100.0 * with.stats.probe_resolved / hit_samples);
+      EXPECT_EQ(with.stats.overflows, 0u);
+    }
+  test::expect_no_validation();
+}
+
 }  // namespace
 }  // namespace beamcast

@@ -8,7 +8,11 @@
 // end. Grids halve the beam side down to one sample (a pixel, or a quarter
 // pixel with 4 beams per pixel). Regions far from the surface are discarded
 // by large beams; only beams near the surface get small (image-space
-// adaptation). The last grid's pieces go to the shading pass.
+// adaptation). The last grid's pieces go to the shading pass. Grids of
+// beams at most BeamOptions::probe_side samples wide are first probed
+// (shaders/beam/probe.comp): a beam whose every sample's centre ray changes
+// sign near its start is settled by point evaluation, without being cast
+// or split further.
 //
 // Practice. The whole frame is one command buffer recorded here: no read-back
 // between grids. Each grid reads its beams from one half of a ping-pong queue
@@ -17,8 +21,12 @@
 // the queue's capacity. The capacity is the number of cells of the finest
 // grid (sized from the image at run time), which bounds every grid, so the
 // queue cannot overflow; should it anyway, a child's samples get its parent's
-// piece (a coarser, still conservative answer) and the stats count it.
-// Expensive, long-lived: the three pipelines (per formula). Per image size:
+// piece (a coarser, still conservative answer) and the stats count it. A
+// probed grid reads its queue in the probe, which appends the beams it did
+// not settle to a cast queue (a third region of a quarter of the capacity:
+// a grid of 2-sample beams has no more; on the last grid the free half),
+// and the grid casts that.
+// Expensive, long-lived: the pipelines (per formula). Per image size:
 // the queue, samples and argument buffers and the descriptor sets. Per frame:
 // the frame parameters and the recorded command buffer. Shading runs in two
 // passes: every pixel, then (indirect, compacted) the few whose centre ray
@@ -70,6 +78,7 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     (mv ? cast_mean_value_ : cast_) = build("beam/cast.comp", evs, {kU, kS, kS, kS, kS, kS}, "cast", cso);
   }
   args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args", so);
+  probe_ = build("beam/probe.comp", {Evaluator::Point, Evaluator::Gradient}, {kU, kS, kS, kS, kS, kS}, "probe", so);
   // Shading, in two pipelines: pass 0 without the interval search, pass 1
   // with it, confirmed by the mean-value form along the ray.
   for (int pass = 0; pass < 2; ++pass) {
@@ -81,7 +90,8 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     (pass == 0 ? shade_ : shade_fallback_) =
         build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS}, pass == 0 ? "shade" : "shade fallback", sso);
   }
-  args_ = std::make_unique<vk::Buffer>(ctx, gpu::kMaxBeamLevels * sizeof(glm::uvec4),
+  // Per grid, then per probed grid's cast queue.
+  args_ = std::make_unique<vk::Buffer>(ctx, 2 * gpu::kMaxBeamLevels * sizeof(glm::uvec4),
                                        VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT);
   compile_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -100,14 +110,18 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   const uint32_t capacity = ws * hs;  // cells of the finest grid: bounds every grid
 
   // Per image size: the queue (two halves) and one piece per sample.
+  // Cast queues of probed grids 2 or more samples wide: at most one beam per
+  // 2x2 samples.
+  const uint32_t cast_capacity = ((ws + 1) / 2) * ((hs + 1) / 2);
   if (!queue_ || capacity != capacity_) {
-    VkDeviceSize qbytes = 2ull * capacity * sizeof(glm::uvec2);
+    VkDeviceSize qbytes = (2ull * capacity + cast_capacity) * sizeof(glm::uvec2);
     if (qbytes > ctx_.limits().maxStorageBufferRange)
       throw Error(ErrorKind::Usage, "image too large for this device's storage buffers (" +
                                         std::to_string(qbytes >> 20) + " MiB beam queue)");
     queue_ = std::make_unique<vk::Buffer>(ctx_, qbytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     samples_ = std::make_unique<vk::Buffer>(ctx_, capacity * sizeof(glm::vec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     capacity_ = capacity;
+    cast_capacity_ = cast_capacity;
     bound_params_ = nullptr;
   }
   // The work map's layout: grid l's cells (ceil(ws / side) x ceil(hs / side)),
@@ -120,7 +134,9 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     offsets.push_back(static_cast<uint32_t>(cells));
     cells += static_cast<uint64_t>((ws + side - 1) / side) * ((hs + side - 1) / side);
   }
-  offsets.push_back(static_cast<uint32_t>(cells));
+  offsets.push_back(static_cast<uint32_t>(cells));  // the probe's cells: one per sample
+  cells += static_cast<uint64_t>(ws) * hs;
+  offsets.push_back(static_cast<uint32_t>(cells));  // shading's: two per pixel
   cells += 2ull * width * height;
   VkDeviceSize wbytes = work_map ? cells * sizeof(uint32_t) : 16;
   if (wbytes > ctx_.limits().maxStorageBufferRange)
@@ -141,6 +157,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     cast_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     cast_mean_value_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     args_kernel_->bind({&counters, args_.get()});
+    probe_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     shade_->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});
     shade_fallback_->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});
     bound_params_ = &params;
@@ -153,33 +170,81 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   constexpr uint32_t kNoPiece = 0xbf800000u;  // -1.0f: "no piece found" in the samples buffer
   rec.fill(*samples_, kNoPiece);
   if (work_map) rec.fill(*work_, 0);  // cells of beams never cast stay 0
+  // Grids of beams up to probe_side samples wide (never the first grid) are
+  // probed before they are cast: the probe reads the grid's queue, settles
+  // the beams whose every sample's centre ray finds a root, and appends the
+  // rest to a cast queue (a third region, or on the last grid the free half),
+  // which the grid then casts. Args entries past kMaxBeamLevels are the cast
+  // queues' (each entry written once per frame: no write-after-read).
+  const uint32_t probe_max = std::min(opts_.probe_side, gpu::kMaxProbeSide);
+  auto probed = [&](uint32_t l) { return l > 0 && l < levels && (tile >> l) <= probe_max; };
+  probe_from_ = levels;
+  for (uint32_t l = levels; l-- > 1;)
+    if (probed(l)) probe_from_ = l;
+  auto args_pass = [&](uint32_t from_slot, uint32_t to_entry, uint32_t per_beam, uint32_t cap) {
+    gpu::BeamPass ap{};
+    ap.grid.w = cap;
+    ap.slots = glm::uvec4(0, from_slot, to_entry, per_beam);
+    rec.dispatch(*args_kernel_, {1, 1, 1}, &ap, "args");
+  };
+  const std::string unit = spp > 1 ? " samples" : " px";
   for (uint32_t l = 0; l < levels; ++l) {
+    const uint32_t side = tile >> l;
+    const bool last = l + 1 == levels;
+    const uint32_t in = (l % 2) * capacity, out = ((l + 1) % 2) * capacity;
     gpu::BeamPass bp{};
-    bp.level = glm::uvec4(l, tile >> l, l == 0 ? 1u : 0u, l + 1 == levels ? 1u : 0u);
-    bp.queue = glm::uvec4((l % 2) * capacity, ((l + 1) % 2) * capacity, capacity, tiles_x);
-    bp.grid = glm::uvec4(tiles_, ws, hs, 0);
-    bp.work = glm::uvec4(work_map ? 1u : 0u, offsets[l], (ws + (tile >> l) - 1) / (tile >> l), 0);
-    std::string label = "cast " + std::to_string(tile >> l) + (spp > 1 ? " samples" : " px");
-    const vk::Kernel& k = (tile >> l) <= opts_.mean_value_max_side * spp ? *cast_mean_value_ : *cast_;
+    bp.level = glm::uvec4(l, side, l == 0 ? 1u : 0u, last ? 1u : 0u);
+    bp.queue = glm::uvec4(in, out, capacity, tiles_x);
+    bp.grid = glm::uvec4(tiles_, ws, hs, capacity);
+    bp.work = glm::uvec4(work_map ? 1u : 0u, offsets[l], (ws + side - 1) / side, 0);
+    bp.slots = glm::uvec4(gpu::kCounterQueue + l, 0, 0, 0);
+    VkDeviceSize args_at = l * sizeof(glm::uvec4);
+    if (probed(l)) {
+      // The cast queue: the free half on the last grid (no children), else
+      // the third region, which holds a 2-sample grid's every beam.
+      const uint32_t cast_at = last ? out : 2 * capacity, cast_cap = last ? capacity : cast_capacity_;
+      gpu::BeamPass pp = bp;
+      pp.queue = glm::uvec4(in, cast_at, cast_cap, tiles_x);
+      pp.work = glm::uvec4(work_map ? 1u : 0u, offsets[levels], ws, 0);
+      pp.slots.y = gpu::kCounterProbeCast + l;
+      rec.dispatch_indirect(*probe_, *args_, args_at, &pp, "probe " + std::to_string(side) + unit);
+      args_pass(gpu::kCounterProbeCast + l, gpu::kMaxBeamLevels + l, 0, cast_cap);
+      bp.queue.x = cast_at;
+      bp.grid.w = cast_cap;
+      bp.slots.x = gpu::kCounterProbeCast + l;
+      args_at = (gpu::kMaxBeamLevels + l) * sizeof(glm::uvec4);
+    }
+    std::string label = "cast " + std::to_string(side) + unit;
+    const vk::Kernel& k = side <= opts_.mean_value_max_side * spp ? *cast_mean_value_ : *cast_;
     if (l == 0) rec.dispatch(k, {tiles_, 1, 1}, &bp, label);
-    else rec.dispatch_indirect(k, *args_, l * sizeof(glm::uvec4), &bp, label);
-    if (l + 1 < levels) rec.dispatch(*args_kernel_, {1, 1, 1}, &bp, "args");
+    else rec.dispatch_indirect(k, *args_, args_at, &bp, label);
+    // The next grid's arguments: one invocation per beam, or per sample of
+    // a beam where that grid is probed first.
+    const uint32_t next = side / 2;
+    if (!last) args_pass(gpu::kCounterQueue + l + 1, l + 1, probed(l + 1) ? next * next : 0u, capacity);
   }
   // Shading, then the pixels it deferred (their count -> indirect arguments).
   gpu::BeamPass sp{};
   sp.level = glm::uvec4(0, 1, 0, 1);
   sp.queue = glm::uvec4(0, 0, capacity, tiles_x);
-  sp.work = glm::uvec4(work_map ? 1u : 0u, offsets[levels], width, 0);
+  sp.grid.w = capacity;
+  sp.work = glm::uvec4(work_map ? 1u : 0u, offsets[levels + 1], width, 0);
+  sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kFallbackSlot, 0, 0, 0);
   rec.dispatch(*shade_, {width, height, 1}, &sp, "shade");
-  sp.level.x = gpu::kFallbackSlot - 1;  // args.comp writes slot level.x + 1
-  rec.dispatch(*args_kernel_, {1, 1, 1}, &sp, "args");
+  args_pass(gpu::kCounterQueue + gpu::kFallbackSlot, gpu::kFallbackSlot, 0, capacity);
   rec.dispatch_indirect(*shade_fallback_, *args_, gpu::kFallbackSlot * sizeof(glm::uvec4), &sp, "shade fallback");
 }
 
 std::vector<uint64_t> BeamScheduler::beams_per_level(const uint32_t* counters) const {
+  // A probed grid casts only the beams the probe did not settle.
   std::vector<uint64_t> out{tiles_};
-  for (uint32_t l = 1; l < levels_; ++l) out.push_back(counters[gpu::kCounterQueue + l]);
+  for (uint32_t l = 1; l < levels_; ++l)
+    out.push_back(counters[(l >= probe_from_ ? gpu::kCounterProbeCast : gpu::kCounterQueue) + l]);
   return out;
+}
+
+uint64_t BeamScheduler::probe_resolved(const uint32_t* counters) const {
+  return counters[gpu::kCounterProbeResolved];
 }
 
 std::vector<uint64_t> BeamScheduler::evals_per_level(const uint32_t* counters) const {
@@ -208,9 +273,14 @@ BeamScheduler::WorkMap BeamScheduler::work_map() const {
           for (uint32_t x = cx * side; x < x1; ++x) m.interval[(y / spp_) * width_ + x / spp_] += per_sample;
       }
   }
+  // The probe's point evaluations, per sample.
+  for (uint32_t y = 0; y < hs; ++y)
+    for (uint32_t x = 0; x < ws; ++x)
+      m.point[(y / spp_) * width_ + x / spp_] += static_cast<float>(w[work_offsets_[levels_] + y * ws + x]);
+  const uint32_t shading = work_offsets_[levels_ + 1];
   for (size_t i = 0; i < n; ++i) {
-    m.interval[i] += static_cast<float>(w[work_offsets_[levels_] + i]);
-    m.point[i] = static_cast<float>(w[work_offsets_[levels_] + n + i]);
+    m.interval[i] += static_cast<float>(w[shading + i]);
+    m.point[i] += static_cast<float>(w[shading + n + i]);
   }
   return m;
 }

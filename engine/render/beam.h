@@ -24,6 +24,16 @@ struct BeamOptions {
   // Beams up to this many pixels wide confirm pieces with the mean-value
   // form (tighter near the surface, ~6 natural evaluations each; 0: never).
   float mean_value_max_side = 4.0f;  // measured: ~10% faster than 16 or 2 on the gallery
+  // Grids of beams up to `probe_side` samples wide (at most kMaxProbeSide; 0:
+  // none) are probed first (shaders/beam/probe.comp): a beam whose every
+  // sample's centre ray changes sign within its parent's piece and
+  // `probe_steps` more steps of one sample's precision length is settled
+  // without being cast.
+  // Measured (512^2, 1 bpp, lavapipe), frame time against no probe: torus
+  // 72 -> 41 ms, blobs 182 -> 64, Kummer 168 -> 140, Barth 118 -> 112; wider
+  // probes (4, 8) settle few beams.
+  uint32_t probe_side = 2;
+  float probe_steps = 16.0f;
 };
 
 class BeamScheduler {
@@ -40,6 +50,8 @@ class BeamScheduler {
               uint32_t width, uint32_t height, uint32_t samples_per_side, bool work_map = false);
   // Beams cast on each grid, from the counters after the frame.
   std::vector<uint64_t> beams_per_level(const uint32_t* counters) const;
+  // Samples the centre-ray probe settled (no one-sample beam cast).
+  uint64_t probe_resolved(const uint32_t* counters) const;
   std::vector<uint64_t> evals_per_level(const uint32_t* counters) const;
   // Per pixel of the last frame recorded with a work map: the interval
   // evaluations spent on it (natural and mean-value; each beam's spread evenly
@@ -60,14 +72,17 @@ class BeamScheduler {
   BeamOptions opts_;
   double compile_ms_ = 0.0;
   bool from_cache_ = true;
-  std::unique_ptr<vk::Kernel> cast_, cast_mean_value_, args_kernel_, shade_, shade_fallback_;
+  std::unique_ptr<vk::Kernel> cast_, cast_mean_value_, args_kernel_, probe_, shade_, shade_fallback_;
   std::unique_ptr<vk::Buffer> queue_, samples_, args_;
-  std::unique_ptr<vk::Buffer> work_;  // the work map: one cell per beam of each grid, then 2 per pixel
+  // The work map: one cell per beam of each grid, one per sample for the
+  // probe, then 2 per pixel for shading.
+  std::unique_ptr<vk::Buffer> work_;
   // The frame the buffers and descriptor sets are set up for.
-  uint32_t levels_ = 0, tiles_ = 0, capacity_ = 0;
+  uint32_t levels_ = 0, tiles_ = 0, capacity_ = 0, cast_capacity_ = 0;
   uint32_t width_ = 0, height_ = 0, spp_ = 1, tile_samples_ = 0;
   bool work_recorded_ = false;
-  std::vector<uint32_t> work_offsets_;  // per grid, then shading
+  uint32_t probe_from_ = 0;  // the first probed grid (levels_: none); every later one is too
+  std::vector<uint32_t> work_offsets_;  // per grid, then the probe, then shading
   const vk::Buffer *bound_params_ = nullptr, *bound_pixels_ = nullptr, *bound_counters_ = nullptr;
 };
 

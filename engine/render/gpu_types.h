@@ -6,7 +6,7 @@
 namespace beamcast::gpu {
 static_assert(sizeof(vec4) == 16 && sizeof(uvec4) == 16);
 static_assert(sizeof(FrameParams) == 12 * 16, "FrameParams must be a whole number of vec4");
-static_assert(sizeof(BeamPass) == 64 && sizeof(BeamPass) <= 128, "push constants: 128 bytes are guaranteed");
+static_assert(sizeof(BeamPass) == 5 * 16 && sizeof(BeamPass) <= 128, "push constants: 128 bytes are guaranteed");
 static_assert(sizeof(EvalParams) == 16);
 static_assert(sizeof(Pixel) == 32);
 }  // namespace beamcast::gpu

@@ -122,7 +122,8 @@ RenderResult Renderer::render(const Scene& scene) {
   wmax = wmax + 1e-6 * std::fabs(wmax) + 1e-30;
   fp.tol = gpu::vec4(static_cast<float>(opts_.depth_tol), static_cast<float>(opts_.budget),
                      static_cast<float>(wmin), static_cast<float>(wmax));
-  fp.beam = gpu::vec4(opts_.beam.precision, opts_.beam.window, opts_.beam.mean_value_max_side * side, 0.0f);
+  fp.beam = gpu::vec4(opts_.beam.precision, opts_.beam.window, opts_.beam.mean_value_max_side * side,
+                       opts_.beam.probe_steps);
 
   vk::Recorder rec(ctx_);
   rec.fill(*counters_, 0);
@@ -166,6 +167,7 @@ RenderResult Renderer::render(const Scene& scene) {
   s.overflows = c[gpu::kCounterOverflow];
   s.beams_per_level = beam_ ? beam_->beams_per_level(c) : std::vector<uint64_t>{static_cast<uint64_t>(n) * side * side};
   if (beam_) s.interval_evals_per_level = beam_->evals_per_level(c);
+  if (beam_) s.probe_resolved = beam_->probe_resolved(c);
   s.device_memory_bytes = pixels_->size() + params_->size() + counters_->size() + (beam_ ? beam_->memory_bytes() : 0);
   if (beam_ && opts_.work_map) {
     BeamScheduler::WorkMap w = beam_->work_map();
@@ -197,7 +199,7 @@ std::string to_json(const RenderStats& s) {
      << ",\n  \"interval_evals\": " << s.interval_evals << ",\n  \"mean_value_evals\": " << s.mean_value_evals
      << ",\n  \"point_evals\": " << s.point_evals
      << ",\n  \"undecided\": " << s.undecided << ",\n  \"singular_normals\": " << s.singular
-     << ",\n  \"queue_overflows\": " << s.overflows
+     << ",\n  \"queue_overflows\": " << s.overflows << ",\n  \"probe_resolved\": " << s.probe_resolved
      << ",\n  \"device_memory_bytes\": " << s.device_memory_bytes << ",\n  \"beams_per_level\": [";
   for (size_t i = 0; i < s.beams_per_level.size(); ++i) os << (i ? ", " : "") << s.beams_per_level[i];
   os << "],\n  \"interval_evals_per_level\": [";

@@ -53,7 +53,8 @@ struct RenderStats {
   uint64_t interval_evals = 0, point_evals = 0, undecided = 0, singular = 0, overflows = 0;
   uint64_t mean_value_evals = 0;  // beam: pieces confirmed by the mean-value form (~5 interval evaluations each)
   std::vector<vk::PassTime> passes;
-  std::vector<uint64_t> beams_per_level;
+  std::vector<uint64_t> beams_per_level;  // beam: that reached each grid
+  uint64_t probe_resolved = 0;  // beam: last-grid beams the centre-ray probe settled without a cast
   std::vector<uint64_t> interval_evals_per_level;  // beam: per grid (the rest is shading)
   uint64_t device_memory_bytes = 0;
 };

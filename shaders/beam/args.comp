@@ -1,13 +1,13 @@
 // Turns the beam count of the next grid into its indirect dispatch
 // arguments (niagara-style: the GPU writes the next grid's size, clamped to
-// the queue's capacity, so the host never reads back between grids).
+// the queue's capacity (bp.grid.w), so the host never reads back between grids).
 layout(local_size_x = 1) in;
 layout(std430, set = 0, binding = 0) readonly buffer C { uint counters[]; };
 layout(std430, set = 0, binding = 1) writeonly buffer A { uvec4 args[]; };  // per level: groups x, y, z, -
 layout(push_constant) uniform P { BeamPass bp; };
 
 void main() {
-  uint next = bp.level.x + 1u;
-  uint count = min(counters[kCounterQueue + next], bp.queue.z);
-  args[next] = uvec4((count + kLocalSize1D - 1u) / kLocalSize1D, 1u, 1u, 0u);
+  // slots.w invocations per queued beam (the probe's samples per beam; 0: 1).
+  uint count = min(counters[bp.slots.y], bp.grid.w) * max(bp.slots.w, 1u);
+  args[bp.slots.z] = uvec4((count + kLocalSize1D - 1u) / kLocalSize1D, 1u, 1u, 0u);
 }

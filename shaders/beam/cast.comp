@@ -148,7 +148,7 @@ void main() {
   g_right = cam.right.xyz;
   g_up = cam.up.xyz;
   uint i = gl_GlobalInvocationID.x;
-  uint count = bp.level.z == 1u ? bp.grid.x : min(counters[kCounterQueue + bp.level.x], bp.queue.z);
+  uint count = bp.level.z == 1u ? bp.grid.x : min(counters[bp.slots.x], bp.grid.w);
   if (i >= count) return;
   uvec2 cell;
   float w_start = fp.up.w;  // near

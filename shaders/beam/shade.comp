@@ -1,7 +1,8 @@
 // Last step of the beam caster: one invocation per pixel. Each of the
 // pixel's samples that the last grid marked with a found piece is a hit
 // (the beam proved the surface may be in its frustum, even where it misses
-// the sample's centre ray). Its depth is refined along the centre ray from
+// the sample's centre ray); one the probe settled (shaders/beam/probe.comp)
+// is a hit at the root it found. A piece's depth is refined along the centre ray from
 // the piece's near end: F is sampled on the centre ray at steps of one piece
 // length through the piece and a window past it (at grazing incidence the
 // centre ray's root can lie many piece lengths behind the nearest point of
@@ -44,16 +45,6 @@ void flush_work(uvec2 px) {
   }
 }
 
-// Bisection on a sign change until the bracket is 2^-23 of its depth (float's
-// resolution) or 40 halvings (a bracket of 2^17 pieces).
-float bisect_to_resolution(vec3 o, vec3 d, float ta, float tb, float fa) {
-  for (int i = 0; i < 40 && tb - ta > abs(tb) * IV_EPS; ++i) {
-    float tm = 0.5 * (ta + tb), fm = f_at(o, d, tm);
-    if (fa * fm <= 0.0) { tb = tm; } else { ta = tm; fa = fm; }
-  }
-  return 0.5 * (ta + tb);
-}
-
 void main() {
   // Pass 0: every pixel (2D grid). A pixel with a sample that needs the
   // interval search is appended to the fallback queue instead of being
@@ -63,7 +54,7 @@ void main() {
   uvec2 px;
   if (fallback_pass) {
     uint q = gl_WorkGroupID.x * (kLocalSide2D * kLocalSide2D) + gl_LocalInvocationIndex;
-    if (q >= min(counters[kCounterQueue + kFallbackSlot], bp.queue.z)) return;
+    if (q >= min(counters[bp.slots.x], bp.grid.w)) return;
     uint idx = queue[q].x;
     px = uvec2(idx % fp.size.x, idx / fp.size.x);
   } else {
@@ -84,10 +75,11 @@ void main() {
       }
       vec3 o, d;
       make_ray(vec2(px) + (vec2(i, j) + 0.5) / float(s), o, d);
-      // Look for the root on the centre ray in the piece, then in a window past it.
+      // A root the last grid's probe already found (shaders/beam/probe.comp);
+      // else look for it on the centre ray in the piece, then in a window past it.
       float reach = piece.y + fp.beam.y * (piece.y - piece.x);
-      float t0, t1, t = -1.0;
-      if (clip(o, d, t0, t1)) {
+      float t0, t1, t = piece.y < 0.0 ? piece.x : -1.0;
+      if (t < 0.0 && clip(o, d, t0, t1)) {
         float a = max(piece.x, t0), c = min(reach, t1), step = piece.y - piece.x;
         if (a <= c) {
           float ta = a, fa = f_at(o, d, a);

@@ -39,6 +39,16 @@ float f_at(vec3 o, vec3 d, float t) {
   return bc_f_point(o + t * d);
 }
 
+// Bisection on a sign change until the bracket is 2^-23 of its depth (float's
+// resolution) or 40 halvings (a bracket of 2^17 pieces).
+float bisect_to_resolution(vec3 o, vec3 d, float ta, float tb, float fa) {
+  for (int i = 0; i < 40 && tb - ta > abs(tb) * IV_EPS; ++i) {
+    float tm = 0.5 * (ta + tb), fm = f_at(o, d, tm);
+    if (fa * fm <= 0.0) { tb = tm; } else { ta = tm; fa = fm; }
+  }
+  return 0.5 * (ta + tb);
+}
+
 // The unit normal at p (the normalised gradient), or a fallback facing the
 // eye where the gradient vanishes or is not finite (counted).
 vec3 surface_normal(vec3 p, vec3 d) {

@@ -38,6 +38,7 @@ BC_CONST kCounterUndecided = 2;  // searches that ran out of budget
 BC_CONST kCounterSingular = 3;   // hits whose gradient vanished (fallback normal)
 BC_CONST kCounterOverflow = 4;   // beams that found no room in the next queue
 BC_CONST kCounterMeanValueEvals = 5;  // mean-value-form evaluations (an interval gradient each)
+BC_CONST kCounterProbeResolved = 6;  // samples the centre-ray probe settled (no beam cast for them)
 BC_CONST kCounterQueue = 8;      // + level: beams pushed into the queue of that level
 // Grids of the beam caster: 16-sample tiles refine to 1 sample in 5 levels;
 // 16 slots leave room for 2^15-sample tiles.
@@ -45,7 +46,11 @@ BC_CONST kMaxBeamLevels = 16;
 // Queue-count slot of the shading fallback queue (no grid uses the last level).
 BC_CONST kFallbackSlot = kMaxBeamLevels - 1;
 BC_CONST kCounterLevelEvals = kCounterQueue + kMaxBeamLevels;  // + level: interval evaluations of that grid
-BC_CONST kCounterCount = kCounterLevelEvals + kMaxBeamLevels;
+// + level: beams of a probed grid that the probe could not settle (then cast)
+BC_CONST kCounterProbeCast = kCounterLevelEvals + kMaxBeamLevels;
+BC_CONST kCounterCount = kCounterProbeCast + kMaxBeamLevels;
+// Widest beams the centre-ray probe handles: one workgroup holds a beam's samples.
+BC_CONST kMaxProbeSide = 8;
 
 // Per-frame parameters of a render pass, bound twice: as a uniform buffer
 // (fp) and as a read-only storage buffer (cam). Shaders read the camera's
@@ -80,10 +85,14 @@ struct BeamPass {
                 // z: 1 on the first grid (beams come from the tile grid, not a queue),
                 // w: 1 on the last grid (beams are one sample: write the samples buffer)
   uvec4 queue;  // x: offset of the input queue, y: offset of the output queue,
-                // z: capacity of each queue, w: first-grid tiles per row
-  uvec4 grid;   // x: first-grid tile count, y, z: sample grid width, height (pixels * side)
+                // z: capacity of the output queue, w: first-grid tiles per row
+  uvec4 grid;   // x: first-grid tile count, y, z: sample grid width, height (pixels * side),
+                // w: capacity of the input queue
   uvec4 work;   // per-beam work map (RenderOptions::work_map): x: 1 to record it;
                 // y: this pass's offset in the work buffer; z: cells per row of this grid
+  uvec4 slots;  // x: the counter slot holding a queue-fed pass's beam count;
+                // y, z, w: args.comp turns counter slot y, times w invocations per
+                // beam (0: 1), into the indirect arguments at entry z
 };
 
 // Parameters of the evaluation pass (`beamcast eval`, property tests).

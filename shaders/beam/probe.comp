@@ -1,0 +1,109 @@
+// The centre-ray probe (a shortcut into DESIGN.md §1's last step), run on
+// the queue of a grid of beams at most kMaxProbeSide samples wide before
+// that grid is cast. A sign change of F along a sample's centre ray proves a
+// surface point inside the sample's frustum, so its one-sample beam would
+// find a piece there: the sample is a hit without any beam.
+//
+// Theory. One invocation per sample of each queued beam. F is sampled on
+// the centre ray from the beam's start (its parent's piece's near end:
+// everything nearer is proven empty) at steps of one sample's
+// precision-limit length, over the parent's piece (2 x side steps) and
+// fp.beam.w steps more, up to the first sign change. When every sample of a
+// beam finds one, the beam is settled: its samples take those roots, refined
+// to float resolution (shading uses them as found), and it is not cast.
+// Otherwise (a silhouette, a feature thinner than a sample, a root further
+// back, a zero without a sign change) the beam goes on unchanged to this
+// grid's cast queue. So the hit samples are those the beams alone report,
+// while the inside of a smooth surface costs a few point evaluations per
+// sample instead of a dozen interval and mean-value evaluations on each grid
+// below. (Probing beams wider than 2 samples settles few of them: their
+// starts come from grids without the mean-value form, many pieces in front
+// of the surface.)
+layout(local_size_x = kLocalSize1D) in;
+layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
+layout(std430, set = 0, binding = 1) buffer Q { uvec2 queue[]; };  // in: bp.queue.x; to cast: bp.queue.y
+layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
+layout(std430, set = 0, binding = 3) writeonly buffer S { vec2 samples[]; };  // (t, -1): a root found
+// Work map (bp.work.x == 1): the probe's point evaluations, one cell per
+// sample, summed over the grids that probed it.
+layout(std430, set = 0, binding = 4) buffer Wk { uint work[]; };
+// The camera's fields, read from a storage buffer copy (see FrameParams).
+layout(std430, set = 0, binding = 5) readonly buffer Cam { FrameParams cam; };
+layout(push_constant) uniform P { BeamPass bp; };
+
+#include "common/ray_common.glsl"
+
+// Per beam of this workgroup: how many of its samples found no sign change.
+shared uint s_unsettled[kLocalSize1D];
+
+// The centre ray through sample `cell` (o + t d) and the first step of it,
+// from depth w0 at `steps` steps of the one-sample precision length, over
+// which F changes sign: br = (ta, tb, F(ta)); false if none.
+bool probe_ray(uvec2 cell, float w0, float steps, out vec3 o, out vec3 d, out vec3 br) {
+  // A one-sample beam's width at depth w is w * slope (perspective) or slope
+  // (orthographic), as in cast.comp.
+  bool ortho = fp.eye.w != 0.0;
+  float slope = 2.0 * fp.forward.w / (float(fp.size.z) * float(fp.size.y));
+  float step = fp.beam.x * (ortho ? slope : slope * max(w0, 0.0));
+  make_ray((vec2(cell) + 0.5) / float(fp.size.z), o, d);
+  br = vec3(0.0);
+  float t0, t1;
+  if (!(step > 0.0) || !clip(o, d, t0, t1)) return false;
+  float a = max(w0, t0), c = min(w0 + steps * step, t1);
+  if (!(a < c)) return false;
+  float ta = a, fa = f_at(o, d, a);
+  for (;;) {
+    float tb = min(ta + step, c), fb = f_at(o, d, tb);
+    if (fa * fb <= 0.0) {
+      br = vec3(ta, tb, fa);
+      return true;
+    }
+    if (tb >= c) return false;
+    ta = tb;
+    fa = fb;
+  }
+}
+
+void main() {
+  // Invocation j: sample j % side^2 (row-major) of queued beam j / side^2; a
+  // workgroup holds whole beams (side^2 divides kLocalSize1D).
+  uint side = bp.level.y, per_beam = side * side, j = gl_GlobalInvocationID.x;
+  uint local_beam = gl_LocalInvocationIndex / per_beam, sub = j % per_beam;
+  bool first = sub == 0u;
+  bool valid = j / per_beam < min(counters[bp.slots.x], bp.grid.w);
+  if (first) s_unsettled[local_beam] = 0u;
+  barrier();
+  uvec2 q = valid ? queue[bp.queue.x + j / per_beam] : uvec2(0u);
+  uvec2 cell = uvec2(q.x & 0xffffu, q.x >> 16) * side + uvec2(sub % side, sub / side);
+  bool inside = valid && cell.x < bp.grid.y && cell.y < bp.grid.z;  // past the image's edge: nothing to do
+  float w0 = max(uintBitsToFloat(q.y), cam.tol.z);
+  vec3 o, d, br;
+  bool found = inside && probe_ray(cell, w0, 2.0 * float(side) + fp.beam.w, o, d, br);
+  if (inside && !found) atomicAdd(s_unsettled[local_beam], 1u);
+  barrier();
+  if (!valid) return;
+  bool settled = s_unsettled[local_beam] == 0u;
+  // Only a settled beam's brackets are refined (an unsettled one's samples
+  // are probed again, or cast, on the next grid).
+  if (settled && inside) samples[cell.y * bp.grid.y + cell.x] = vec2(bisect_to_resolution(o, d, br.x, br.y, br.z), -1.0);
+  flush_counters();
+  if (inside && bp.work.x == 1u) work[bp.work.y + cell.y * bp.grid.y + cell.x] += g_point_evals;
+  uvec2 origin = uvec2(q.x & 0xffffu, q.x >> 16) * side;
+  if (settled) {
+    uvec2 n = min(uvec2(side), uvec2(bp.grid.y, bp.grid.z) - origin);  // its samples inside the image
+    if (first) atomicAdd(counters[kCounterProbeResolved], n.x * n.y);
+    return;
+  }
+  if (!first) return;
+  // The cast queue holds every beam of this grid, so it cannot be full; were
+  // it, the beam's samples are taken as hit over their whole depth range
+  // (counted).
+  uint slot = atomicAdd(counters[bp.slots.y], 1u);
+  if (slot < bp.queue.z) {
+    queue[bp.queue.y + slot] = q;
+    return;
+  }
+  atomicAdd(counters[kCounterOverflow], 1u);
+  for (uint y = origin.y; y < min(origin.y + side, bp.grid.z); ++y)
+    for (uint x = origin.x; x < min(origin.x + side, bp.grid.y); ++x) samples[y * bp.grid.y + x] = vec2(w0, cam.tol.w);
+}
