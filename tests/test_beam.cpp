@@ -302,5 +302,31 @@ TEST(BeamProbe, SettlesSamplesWithoutChangingTheImage) {
   test::expect_no_validation();
 }
 
+// Persistent invocations (cast.comp): a grid cast by one workgroup, each
+// invocation taking every 64th beam, renders the same frame bit for bit as
+// one invocation per beam (including the first grid, whose 80 tiles then
+// outnumber the invocations), and so does the device default.
+TEST(BeamPersistent, FewInvocationsCastTheSameFrame) {
+  for (const char* name : {"torus", "kummer"}) {
+    Scene s = load_scene(std::string(BC_SOURCE_DIR) + "/scenes/" + name + ".toml");
+    s.image.width = 160;
+    s.image.height = 120;
+    s.image.beams_per_pixel = 4;
+    RenderOptions one_each, one_group, device_default;
+    one_each.beam.cast_groups = 0;
+    one_group.beam.cast_groups = 1;
+    RenderResult a = Renderer(test::device(), s, one_each).render(s);
+    RenderResult b = Renderer(test::device(), s, one_group).render(s);
+    RenderResult c = Renderer(test::device(), s, device_default).render(s);
+    SCOPED_TRACE(name);
+    EXPECT_EQ(a.frame.rgba, b.frame.rgba);
+    EXPECT_EQ(a.frame.depth, b.frame.depth);
+    EXPECT_EQ(a.frame.rgba, c.frame.rgba);
+    EXPECT_EQ(a.stats.beams_per_level, b.stats.beams_per_level);
+    EXPECT_EQ(a.stats.interval_evals, b.stats.interval_evals);
+  }
+  test::expect_no_validation();
+}
+
 }  // namespace
 }  // namespace beamcast

@@ -35,6 +35,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <thread>
 
 #include "render/pass_kernel.h"
 #include "render/gpu_types.h"
@@ -57,11 +58,21 @@ void check(const BeamOptions& bo) {
 void BeamScheduler::set_options(const BeamOptions& bo) {
   check(bo);
   opts_ = bo;
+  if (bo.cast_groups >= 0) {
+    cast_groups_ = static_cast<uint32_t>(bo.cast_groups);
+  } else {
+    // lavapipe runs one workgroup per thread at a time, 8 lanes wide. 2
+    // groups per thread leave each lane ~40 beams of a 10k-beam grid
+    // (measured at 512^2 on 2 threads: 4 groups cast Kummer's and Barth's
+    // 1-pixel grids in 19-27 ms, 8-32 groups in 23-35, one per beam 36-48).
+    const uint32_t threads = std::max(1u, std::thread::hardware_concurrency());
+    cast_groups_ = ctx_.info().type == "CPU" ? 2 * threads : 0;
+  }
 }
 
 BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const ShaderOptions& so, const BeamOptions& bo)
-    : ctx_(ctx), opts_(bo) {
-  check(bo);
+    : ctx_(ctx) {
+  set_options(bo);
   auto t0 = std::chrono::steady_clock::now();
   const uint32_t push = sizeof(gpu::BeamPass);
   auto build = [&](const char* pass, std::vector<Evaluator> evs, std::vector<VkDescriptorType> bindings,
@@ -181,8 +192,9 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   probe_from_ = levels;
   for (uint32_t l = levels; l-- > 1;)
     if (probed(l)) probe_from_ = l;
-  auto args_pass = [&](uint32_t from_slot, uint32_t to_entry, uint32_t per_beam, uint32_t cap) {
+  auto args_pass = [&](uint32_t from_slot, uint32_t to_entry, uint32_t per_beam, uint32_t cap, uint32_t max_groups) {
     gpu::BeamPass ap{};
+    ap.grid.x = max_groups;
     ap.grid.w = cap;
     ap.slots = glm::uvec4(0, from_slot, to_entry, per_beam);
     rec.dispatch(*args_kernel_, {1, 1, 1}, &ap, "args");
@@ -208,7 +220,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
       pp.work = glm::uvec4(work_map ? 1u : 0u, offsets[levels], ws, 0);
       pp.slots.y = gpu::kCounterProbeCast + l;
       rec.dispatch_indirect(*probe_, *args_, args_at, &pp, "probe " + std::to_string(side) + unit);
-      args_pass(gpu::kCounterProbeCast + l, gpu::kMaxBeamLevels + l, 0, cast_cap);
+      args_pass(gpu::kCounterProbeCast + l, gpu::kMaxBeamLevels + l, 0, cast_cap, cast_groups_);
       bp.queue.x = cast_at;
       bp.grid.w = cast_cap;
       bp.slots.x = gpu::kCounterProbeCast + l;
@@ -216,12 +228,15 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     }
     std::string label = "cast " + std::to_string(side) + unit;
     const vk::Kernel& k = side <= opts_.mean_value_max_side * spp ? *cast_mean_value_ : *cast_;
-    if (l == 0) rec.dispatch(k, {tiles_, 1, 1}, &bp, label);
+    const uint32_t first_threads = cast_groups_ ? std::min(tiles_, cast_groups_ * gpu::kLocalSize1D) : tiles_;
+    if (l == 0) rec.dispatch(k, {first_threads, 1, 1}, &bp, label);
     else rec.dispatch_indirect(k, *args_, args_at, &bp, label);
     // The next grid's arguments: one invocation per beam, or per sample of
     // a beam where that grid is probed first.
     const uint32_t next = side / 2;
-    if (!last) args_pass(gpu::kCounterQueue + l + 1, l + 1, probed(l + 1) ? next * next : 0u, capacity);
+    if (!last)
+      args_pass(gpu::kCounterQueue + l + 1, l + 1, probed(l + 1) ? next * next : 0u, capacity,
+                probed(l + 1) ? 0u : cast_groups_);
   }
   // Shading, then the pixels it deferred (their count -> indirect arguments).
   gpu::BeamPass sp{};
@@ -231,7 +246,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   sp.work = glm::uvec4(work_map ? 1u : 0u, offsets[levels + 1], width, 0);
   sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kFallbackSlot, 0, 0, 0);
   rec.dispatch(*shade_, {width, height, 1}, &sp, "shade");
-  args_pass(gpu::kCounterQueue + gpu::kFallbackSlot, gpu::kFallbackSlot, 0, capacity);
+  args_pass(gpu::kCounterQueue + gpu::kFallbackSlot, gpu::kFallbackSlot, 0, capacity, 0);
   rec.dispatch_indirect(*shade_fallback_, *args_, gpu::kFallbackSlot * sizeof(glm::uvec4), &sp, "shade fallback");
 }
 

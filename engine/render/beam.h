@@ -34,6 +34,13 @@ struct BeamOptions {
   // probes (4, 8) settle few beams.
   uint32_t probe_side = 2;
   float probe_steps = 16.0f;
+  // Workgroups a grid's cast is dispatched with at most; each invocation
+  // then casts every L-th beam (cast.comp: persistent invocations, so the
+  // lanes of a subgroup stay busy while searches differ in length). 0: one
+  // invocation per beam. -1: from the device (a CPU device gets 2 groups
+  // per host thread; a GPU one invocation per beam, as its many lanes are
+  // rarely all busy at these beam counts).
+  int32_t cast_groups = -1;
 };
 
 class BeamScheduler {
@@ -81,7 +88,8 @@ class BeamScheduler {
   uint32_t levels_ = 0, tiles_ = 0, capacity_ = 0, cast_capacity_ = 0;
   uint32_t width_ = 0, height_ = 0, spp_ = 1, tile_samples_ = 0;
   bool work_recorded_ = false;
-  uint32_t probe_from_ = 0;  // the first probed grid (levels_: none); every later one is too
+  uint32_t probe_from_ = 0;
+  uint32_t cast_groups_ = 0;  // resolved BeamOptions::cast_groups  // the first probed grid (levels_: none); every later one is too
   std::vector<uint32_t> work_offsets_;  // per grid, then the probe, then shading
   const vk::Buffer *bound_params_ = nullptr, *bound_pixels_ = nullptr, *bound_counters_ = nullptr;
 };

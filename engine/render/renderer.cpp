@@ -168,6 +168,7 @@ RenderResult Renderer::render(const Scene& scene) {
   s.beams_per_level = beam_ ? beam_->beams_per_level(c) : std::vector<uint64_t>{static_cast<uint64_t>(n) * side * side};
   if (beam_) s.interval_evals_per_level = beam_->evals_per_level(c);
   if (beam_) s.probe_resolved = beam_->probe_resolved(c);
+  if (beam_) s.fallback_pixels = c[gpu::kCounterQueue + gpu::kFallbackSlot];
   s.device_memory_bytes = pixels_->size() + params_->size() + counters_->size() + (beam_ ? beam_->memory_bytes() : 0);
   if (beam_ && opts_.work_map) {
     BeamScheduler::WorkMap w = beam_->work_map();
@@ -200,6 +201,7 @@ std::string to_json(const RenderStats& s) {
      << ",\n  \"point_evals\": " << s.point_evals
      << ",\n  \"undecided\": " << s.undecided << ",\n  \"singular_normals\": " << s.singular
      << ",\n  \"queue_overflows\": " << s.overflows << ",\n  \"probe_resolved\": " << s.probe_resolved
+     << ",\n  \"fallback_pixels\": " << s.fallback_pixels
      << ",\n  \"device_memory_bytes\": " << s.device_memory_bytes << ",\n  \"beams_per_level\": [";
   for (size_t i = 0; i < s.beams_per_level.size(); ++i) os << (i ? ", " : "") << s.beams_per_level[i];
   os << "],\n  \"interval_evals_per_level\": [";

@@ -54,6 +54,7 @@ struct RenderStats {
   uint64_t mean_value_evals = 0;  // beam: pieces confirmed by the mean-value form (~5 interval evaluations each)
   std::vector<vk::PassTime> passes;
   std::vector<uint64_t> beams_per_level;  // beam: that reached each grid
+  uint64_t fallback_pixels = 0;  // beam: pixels whose depth needed the interval search on the centre ray
   uint64_t probe_resolved = 0;  // beam: last-grid beams the centre-ray probe settled without a cast
   std::vector<uint64_t> interval_evals_per_level;  // beam: per grid (the rest is shading)
   uint64_t device_memory_bytes = 0;

@@ -8,6 +8,8 @@ layout(push_constant) uniform P { BeamPass bp; };
 
 void main() {
   // slots.w invocations per queued beam (the probe's samples per beam; 0: 1).
+  // grid.x: at most this many groups (0: no limit; persistent invocations).
   uint count = min(counters[bp.slots.y], bp.grid.w) * max(bp.slots.w, 1u);
-  args[bp.slots.z] = uvec4((count + kLocalSize1D - 1u) / kLocalSize1D, 1u, 1u, 0u);
+  uint groups = (count + kLocalSize1D - 1u) / kLocalSize1D;
+  args[bp.slots.z] = uvec4(bp.grid.x > 0u ? min(groups, bp.grid.x) : groups, 1u, 1u, 0u);
 }

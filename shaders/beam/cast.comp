@@ -142,96 +142,138 @@ void write_samples(uvec2 origin, uint side, vec2 piece) {
     for (uint x = origin.x; x < min(origin.x + side, bp.grid.y); ++x) samples[y * bp.grid.y + x] = piece;
 }
 
-void main() {
-  g_eye = cam.eye.xyz;
-  g_forward = cam.forward.xyz;
-  g_right = cam.right.xyz;
-  g_up = cam.up.xyz;
-  uint i = gl_GlobalInvocationID.x;
-  uint count = bp.level.z == 1u ? bp.grid.x : min(counters[bp.slots.x], bp.grid.w);
-  if (i >= count) return;
+// One beam: its cell, rectangle, rays and width, and the state of its
+// depth search (the segment [lo, lo + span] and node n of its tree).
+struct Beam {
   uvec2 cell;
+  vec2 SX, SY;
+  BeamRays br;
+  float slope, w1, lo, seg_len, span;
+  uint n, iter, evals0;  // evals0: the invocation's evaluation count when this beam started
+  vec2 piece;
+};
+
+// Sets up beam i of this grid and its search from its start depth.
+Beam start_beam(uint i) {
+  Beam b;
   float w_start = fp.up.w;  // near
   if (bp.level.z == 1u) {
-    cell = uvec2(i % bp.queue.w, i / bp.queue.w);
+    b.cell = uvec2(i % bp.queue.w, i / bp.queue.w);
   } else {
     uvec2 q = queue[bp.queue.x + i];
-    cell = uvec2(q.x & 0xffffu, q.x >> 16);
+    b.cell = uvec2(q.x & 0xffffu, q.x >> 16);
     w_start = uintBitsToFloat(q.y);
   }
   uint side = bp.level.y;
   // The beam's rectangle in normalised coordinates, rounded outward so it
   // holds every sample ray of its pixels.
   float spp = float(fp.size.z);  // samples per pixel side
-  vec2 p0 = vec2(cell * side) / spp, p1 = vec2((cell + 1u) * side) / spp;
+  vec2 p0 = vec2(b.cell * side) / spp, p1 = vec2((b.cell + 1u) * side) / spp;
   vec2 size = vec2(fp.size.xy);
-  vec2 SX = vec2(dn(2.0 * p0.x / size.x - 1.0), up(2.0 * p1.x / size.x - 1.0));
-  vec2 SY = vec2(dn(1.0 - 2.0 * p1.y / size.y), up(1.0 - 2.0 * p0.y / size.y));
+  b.SX = vec2(dn(2.0 * p0.x / size.x - 1.0), up(2.0 * p1.x / size.x - 1.0));
+  b.SY = vec2(dn(1.0 - 2.0 * p1.y / size.y), up(1.0 - 2.0 * p0.y / size.y));
   // Its width at depth w: w * slope (perspective) or slope (orthographic).
-  float slope = max((SX.y - SX.x) * fp.forward.w * fp.right.w, (SY.y - SY.x) * fp.forward.w);
-  bool ortho = fp.eye.w != 0.0;
-  BeamRays br = beam_rays(SX, SY);
-
-  float w0 = max(w_start, cam.tol.z), w1 = cam.tol.w;
+  b.slope = max((b.SX.y - b.SX.x) * fp.forward.w * fp.right.w, (b.SY.y - b.SY.x) * fp.forward.w);
+  b.br = beam_rays(b.SX, b.SY);
+  float w0 = max(w_start, cam.tol.z);
+  b.w1 = cam.tol.w;
   // First segment: the whole range on the first grid; for a child, its
   // parent's piece (twice the child's precision-limit extent at w0).
-  float seg_len = bp.level.z == 1u ? w1 - w0 : 2.0 * fp.beam.x * (ortho ? slope : slope * max(w0, 0.0));
-  vec2 piece = vec2(-1.0);
-  uint budget = uint(fp.tol.y), iter = 0u;
-  for (float lo = w0; lo < w1 && piece.x < 0.0; lo += seg_len, seg_len *= 2.0) {
-    float span = min(seg_len, w1 - lo);
-    uint n = 1u;
-    for (;; ++iter) {
-      uint level = uint(findMSB(n));
-      float w = span * exp2(-float(level));
-      float wa = lo + float(n - (1u << level)) * w, wb = wa + w;
-      if (iter >= budget) {  // out of budget: undecided, conservatively found
-        atomicAdd(counters[kCounterUndecided], 1u);
-        piece = vec2(wa, w1);
-        break;
-      }
-      if (piece_may_hold_surface(SX, SY, vec2(dn(wa), up(wb)), br)) {
-        float width = ortho ? slope : slope * max(wa, 0.0);
-        if (w <= fp.beam.x * width || level >= kMaxSearchLevel) {
-          piece = vec2(wa, wb);
-          break;
-        }
-        n = 2u * n;  // descend, nearer half first
-        continue;
-      }
-      n = (n >> uint(findLSB(~n))) + 1u;  // strip trailing 1-bits, add one
-      if (n == 1u) break;                 // carried past the root: this segment is empty
+  b.seg_len = bp.level.z == 1u ? b.w1 - w0 : 2.0 * fp.beam.x * (fp.eye.w != 0.0 ? b.slope : b.slope * max(w0, 0.0));
+  b.lo = w0;
+  b.span = min(b.seg_len, b.w1 - w0);
+  b.n = 1u;
+  b.iter = 0u;
+  b.evals0 = g_interval_evals + g_mean_value_evals;
+  b.piece = vec2(-1.0);
+  return b;
+}
+
+// One node of the beam's search; true when the search is over (b.piece is
+// the piece found, or x < 0: the frustum is empty).
+bool search_step(inout Beam b) {
+  if (!(b.lo < b.w1)) return true;  // nothing left (or nothing to begin with)
+  uint level = uint(findMSB(b.n));
+  float w = b.span * exp2(-float(level));
+  float wa = b.lo + float(b.n - (1u << level)) * w, wb = wa + w;
+  if (b.iter++ >= uint(fp.tol.y)) {  // out of budget: undecided, conservatively found
+    atomicAdd(counters[kCounterUndecided], 1u);
+    b.piece = vec2(wa, b.w1);
+    return true;
+  }
+  if (piece_may_hold_surface(b.SX, b.SY, vec2(dn(wa), up(wb)), b.br)) {
+    float width = fp.eye.w != 0.0 ? b.slope : b.slope * max(wa, 0.0);
+    if (w <= fp.beam.x * width || level >= kMaxSearchLevel) {
+      b.piece = vec2(wa, wb);
+      return true;
     }
-    // Segments must not shrink below the precision limit (w0 may be ~0).
-    seg_len = max(seg_len, span);
+    b.n = 2u * b.n;  // descend, nearer half first
+    return false;
+  }
+  b.n = (b.n >> uint(findLSB(~b.n))) + 1u;  // strip trailing 1-bits, add one
+  if (b.n != 1u) return false;
+  // Carried past the root: this segment is empty. The next one is twice as
+  // long (segments never shrink below the first: w0 may be ~0).
+  b.seg_len = max(b.seg_len, b.span);
+  b.lo += b.seg_len;
+  b.seg_len *= 2.0;
+  b.span = min(b.seg_len, b.w1 - b.lo);
+  b.n = 1u;
+  return !(b.lo < b.w1);
+}
+
+// A finished beam: its work-map cell, then its samples (last grid) or its
+// children pushed together into the next grid's queue.
+void finish_beam(Beam b) {
+  if (bp.work.x == 1u) work[bp.work.y + b.cell.y * bp.work.z + b.cell.x] = g_interval_evals + g_mean_value_evals - b.evals0;
+  if (b.piece.x < 0.0) return;  // background
+  if (bp.level.w == 1u) {  // last grid: one-sample beams
+    samples[b.cell.y * bp.grid.y + b.cell.x] = b.piece;
+    return;
+  }
+  // Push the children that lie in the image, together.
+  uint child_side = bp.level.y / 2u;
+  uvec2 kids[4];
+  uint nk = 0u;
+  for (uint c = 0u; c < 4u; ++c) {
+    uvec2 k = 2u * b.cell + uvec2(c & 1u, c >> 1);
+    if (k.x * child_side < bp.grid.y && k.y * child_side < bp.grid.z) kids[nk++] = k;
+  }
+  uint base = atomicAdd(counters[kCounterQueue + bp.level.x + 1u], nk);
+  for (uint c = 0u; c < nk; ++c) {
+    if (base + c < bp.queue.z) {
+      queue[bp.queue.y + base + c] = uvec2(kids[c].x | (kids[c].y << 16), floatBitsToUint(b.piece.x));
+    } else {
+      atomicAdd(counters[kCounterOverflow], 1u);
+      write_samples(kids[c] * child_side, child_side, b.piece);
+    }
+  }
+}
+
+// Persistent invocations: the grid may be dispatched with fewer invocations
+// than beams (BeamOptions::cast_groups, see beam.cpp). Invocation j casts
+// beams j, j + L, j + 2L, ... (L invocations in all) one after another, so
+// the lanes of a subgroup each sum the lengths of many searches and finish
+// closer together than with one search each (measured on lavapipe: with one
+// beam per invocation half of the lanes' steps were idle, and the 1- and
+// 2-sample grids of Kummer and Barth took 1.4-1.8x as long). (Taking the
+// next beam from an atomic counter instead balanced better but lost a few
+// beams per frame on lavapipe: an atomic inside this loop.)
+void main() {
+  g_eye = cam.eye.xyz;
+  g_forward = cam.forward.xyz;
+  g_right = cam.right.xyz;
+  g_up = cam.up.xyz;
+  uint count = bp.level.z == 1u ? bp.grid.x : min(counters[bp.slots.x], bp.grid.w);
+  uint lanes = gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+  for (uint i = gl_GlobalInvocationID.x; i < count; i += lanes) {
+    Beam b = start_beam(i);
+    while (!search_step(b)) {}
+    finish_beam(b);
   }
   if (g_interval_evals > 0u) {
     atomicAdd(counters[kCounterIntervalEvals], g_interval_evals);
     atomicAdd(counters[kCounterLevelEvals + bp.level.x], g_interval_evals);
   }
   if (g_mean_value_evals > 0u) atomicAdd(counters[kCounterMeanValueEvals], g_mean_value_evals);
-  if (bp.work.x == 1u) work[bp.work.y + cell.y * bp.work.z + cell.x] = g_interval_evals + g_mean_value_evals;
-  if (piece.x < 0.0) return;  // background
-
-  if (bp.level.w == 1u) {  // last grid: one-sample beams
-    samples[cell.y * bp.grid.y + cell.x] = piece;
-    return;
-  }
-  // Push the children that lie in the image, together.
-  uint child_side = side / 2u;
-  uvec2 kids[4];
-  uint nk = 0u;
-  for (uint c = 0u; c < 4u; ++c) {
-    uvec2 k = 2u * cell + uvec2(c & 1u, c >> 1);
-    if (k.x * child_side < bp.grid.y && k.y * child_side < bp.grid.z) kids[nk++] = k;
-  }
-  uint base = atomicAdd(counters[kCounterQueue + bp.level.x + 1u], nk);
-  for (uint c = 0u; c < nk; ++c) {
-    if (base + c < bp.queue.z) {
-      queue[bp.queue.y + base + c] = uvec2(kids[c].x | (kids[c].y << 16), floatBitsToUint(piece.x));
-    } else {
-      atomicAdd(counters[kCounterOverflow], 1u);
-      write_samples(kids[c] * child_side, child_side, piece);
-    }
-  }
 }
