@@ -38,15 +38,15 @@ shared uint s_unsettled[kLocalSize1D];
 
 // The centre ray through sample `cell` (o + t d) and the first step of it,
 // from depth w0 at `steps` steps of the one-sample precision length, over
-// which F changes sign: br = (ta, tb, F(ta)); false if none.
-bool probe_ray(uvec2 cell, float w0, float steps, out vec3 o, out vec3 d, out vec3 br) {
+// which F changes sign: br = (ta, tb, F(ta), F(tb)); false if none.
+bool probe_ray(uvec2 cell, float w0, float steps, out vec3 o, out vec3 d, out vec4 br) {
   // A one-sample beam's width at depth w is w * slope (perspective) or slope
   // (orthographic), as in cast.comp.
   bool ortho = fp.eye.w != 0.0;
   float slope = 2.0 * fp.forward.w / (float(fp.size.z) * float(fp.size.y));
   float step = fp.beam.x * (ortho ? slope : slope * max(w0, 0.0));
   make_ray((vec2(cell) + 0.5) / float(fp.size.z), o, d);
-  br = vec3(0.0);
+  br = vec4(0.0);
   float t0, t1;
   if (!(step > 0.0) || !clip(o, d, t0, t1)) return false;
   float a = max(w0, t0), c = min(w0 + steps * step, t1);
@@ -55,7 +55,7 @@ bool probe_ray(uvec2 cell, float w0, float steps, out vec3 o, out vec3 d, out ve
   for (;;) {
     float tb = min(ta + step, c), fb = f_at(o, d, tb);
     if (fa * fb <= 0.0) {
-      br = vec3(ta, tb, fa);
+      br = vec4(ta, tb, fa, fb);
       return true;
     }
     if (tb >= c) return false;
@@ -77,7 +77,8 @@ void main() {
   uvec2 cell = uvec2(q.x & 0xffffu, q.x >> 16) * side + uvec2(sub % side, sub / side);
   bool inside = valid && cell.x < bp.grid.y && cell.y < bp.grid.z;  // past the image's edge: nothing to do
   float w0 = max(uintBitsToFloat(q.y), cam.tol.z);
-  vec3 o, d, br;
+  vec3 o, d;
+  vec4 br;
   bool found = inside && probe_ray(cell, w0, 2.0 * float(side) + fp.beam.w, o, d, br);
   if (inside && !found) atomicAdd(s_unsettled[local_beam], 1u);
   barrier();
@@ -85,7 +86,7 @@ void main() {
   bool settled = s_unsettled[local_beam] == 0u;
   // Only a settled beam's brackets are refined (an unsettled one's samples
   // are probed again, or cast, on the next grid).
-  if (settled && inside) samples[cell.y * bp.grid.y + cell.x] = vec2(bisect_to_resolution(o, d, br.x, br.y, br.z), -1.0);
+  if (settled && inside) samples[cell.y * bp.grid.y + cell.x] = vec2(refine_sign_change(o, d, br.x, br.y, br.z, br.w), -1.0);
   flush_counters();
   if (inside && bp.work.x == 1u) work[bp.work.y + cell.y * bp.grid.y + cell.x] += g_point_evals;
   uvec2 origin = uvec2(q.x & 0xffffu, q.x >> 16) * side;

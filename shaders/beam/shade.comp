@@ -85,7 +85,7 @@ void main() {
           float ta = a, fa = f_at(o, d, a);
           while (t < 0.0) {
             float tb = min(ta + step, c), fb = f_at(o, d, tb);
-            if (fa * fb <= 0.0) t = bisect_to_resolution(o, d, ta, tb, fa);
+            if (fa * fb <= 0.0) t = refine_sign_change(o, d, ta, tb, fa, fb);
             if (tb >= c) break;
             ta = tb;
             fa = fb;

@@ -39,12 +39,33 @@ float f_at(vec3 o, vec3 d, float t) {
   return bc_f_point(o + t * d);
 }
 
-// Bisection on a sign change until the bracket is 2^-23 of its depth (float's
-// resolution) or 40 halvings (a bracket of 2^17 pieces).
-float bisect_to_resolution(vec3 o, vec3 d, float ta, float tb, float fa) {
+// The root of a sign change of F on [ta, tb] (F(ta) = fa, F(tb) = fb, fa * fb
+// <= 0) to float resolution (a bracket of 2^-23 of its depth), by the
+// Illinois variant of regula falsi: the secant point of the bracket, and the
+// end that stayed twice in a row has its F halved, so both ends converge
+// (superlinearly on a simple root: ~6 evaluations where bisection took 23).
+// Where the secant point is not strictly inside (a flat or infinite end) the
+// step bisects; at most 40 steps.
+float refine_sign_change(vec3 o, vec3 d, float ta, float tb, float fa, float fb) {
+  if (fa == 0.0) return ta;
+  if (fb == 0.0) return tb;
+  int kept = 0;  // -1: ta was kept last step, +1: tb was
   for (int i = 0; i < 40 && tb - ta > abs(tb) * IV_EPS; ++i) {
-    float tm = 0.5 * (ta + tb), fm = f_at(o, d, tm);
-    if (fa * fm <= 0.0) { tb = tm; } else { ta = tm; fa = fm; }
+    float tm = ta + fa * (tb - ta) / (fa - fb);
+    if (!(tm > ta && tm < tb)) tm = 0.5 * (ta + tb);
+    float fm = f_at(o, d, tm);
+    if (fm == 0.0) return tm;
+    if (fa * fm < 0.0) {  // the root is in [ta, tm]
+      tb = tm;
+      fb = fm;
+      if (kept == -1) fa *= 0.5;
+      kept = -1;
+    } else {  // in [tm, tb] (or F is NaN at tm: move on past it)
+      ta = tm;
+      fa = fm;
+      if (kept == 1) fb *= 0.5;
+      kept = 1;
+    }
   }
   return 0.5 * (ta + tb);
 }

@@ -15,9 +15,6 @@
 
 #include "common/ray_common.glsl"
 
-// Sign-change refinement steps: a leaf is <= 2^-16 of its depth, so 8 halvings
-// reach 2^-24, float's own resolution of that depth.
-const int kRefineSteps = 8;
 // How far past a leaf that keeps 0 without a sign change (a candidate) to
 // look for a sign change, in leaves. Interval overestimation keeps 0 in boxes
 // up to ~30 leaves in front of the surface on the gallery quartics; past 64
@@ -50,18 +47,10 @@ vec2 f_on_segment(vec3 o, vec3 d, vec2 t) {
   return f;
 }
 
-// Bisection on the sign of F in [ta, tb], where F(ta) = fa and F(tb) has the other sign.
-float refine_steps(vec3 o, vec3 d, float ta, float tb, float fa, int steps) {
-  for (int i = 0; i < steps; ++i) {
-    float tm = 0.5 * (ta + tb), fm = f_at(o, d, tm);
-    if (fa * fm <= 0.0) { tb = tm; } else { ta = tm; fa = fm; }
-  }
-  return 0.5 * (ta + tb);
-}
-float refine(vec3 o, vec3 d, float ta, float tb, float fa) { return refine_steps(o, d, ta, tb, fa, kRefineSteps); }
-
-// First t in [t0, t1] where the surface is (or may be), or -1.
-float search(vec3 o, vec3 d, float t0, float t1) {
+// First t in [t0, t1] where the surface is (or may be), or -1. A segment
+// no longer than leaf_abs + leaf_rel * t is a leaf; a leaf's sign change is
+// refined to float resolution.
+float search_leaves(vec3 o, vec3 d, float t0, float t1, float leaf_abs, float leaf_rel) {
   float span = t1 - t0;
   uint n = 1u;
   uint budget = uint(fp.tol.y);
@@ -77,7 +66,7 @@ float search(vec3 o, vec3 d, float t0, float t1) {
     }
     vec2 f = f_on_segment(o, d, vec2(ta, tb));
     if (!iv_is_empty(f) && iv_has_zero(f)) {
-      if (w > fp.tol.x * max(ta, 0.0) && level < kMaxSearchLevel) {
+      if (w > leaf_abs + leaf_rel * max(ta, 0.0) && level < kMaxSearchLevel) {
         n = 2u * n;  // descend, nearer half first
         continue;
       }
@@ -86,8 +75,8 @@ float search(vec3 o, vec3 d, float t0, float t1) {
       // also compared with the last candidate's end, in case rounding hid the
       // change inside that leaf.
       float fa = f_at(o, d, ta), fb = f_at(o, d, tb);
-      if (candidate >= 0.0 && last_f * fa <= 0.0) return refine(o, d, last_t, ta, last_f);
-      if (fa * fb <= 0.0) return refine(o, d, ta, tb, fa);
+      if (candidate >= 0.0 && last_f * fa <= 0.0) return refine_sign_change(o, d, last_t, ta, last_f, fa);
+      if (fa * fb <= 0.0) return refine_sign_change(o, d, ta, tb, fa, fb);
       if (candidate < 0.0) candidate = 0.5 * (ta + tb);
       last_t = tb;
       last_f = fb;
@@ -96,3 +85,6 @@ float search(vec3 o, vec3 d, float t0, float t1) {
     if (n == 1u) return candidate;      // carried past the root: searched it all
   }
 }
+
+// The ray method's search: leaves of fp.tol.x of their depth.
+float search(vec3 o, vec3 d, float t0, float t1) { return search_leaves(o, d, t0, t1, 0.0, fp.tol.x); }
