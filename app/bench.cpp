@@ -6,6 +6,7 @@
 //   --suite tiles: the beam caster's first-grid tile size, 8 to 64 pixels.
 // Per configuration: median device time over --frames frames after one
 // warm-up frame (the first frame also pays lavapipe's lazy shader compile),
+// the configurations' frames interleaved,
 // median wall time, evaluations per pixel, device time per pass. Writes
 // JSON and CSV into bench/results/ (or --out) with the device, driver and
 // commit. A benchmark, never a test: timings on shared machines are noisy,
@@ -13,6 +14,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <sstream>
 
 #include "app/args.h"
@@ -41,28 +43,42 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-Row measure(const vk::Context& ctx, const Scene& s, const std::string& name, const Config& c, int frames) {
-  auto t0 = std::chrono::steady_clock::now();
-  Renderer r(ctx, s, c.ro);
-  Row row{name, c.label};
-  row.compile_ms = ms_since(t0);
-  r.render(s);  // warm-up: lavapipe compiles the pipeline at its first dispatch
-  std::vector<RenderResult> runs;
-  for (int i = 0; i < frames; ++i) runs.push_back(r.render(s));
-  std::sort(runs.begin(), runs.end(),
-            [](const RenderResult& a, const RenderResult& b) { return a.stats.device_ms < b.stats.device_ms; });
-  const RenderStats& m = runs[runs.size() / 2].stats;
-  std::vector<double> wall;
-  for (const auto& x : runs) wall.push_back(x.stats.wall_ms);
-  double px = static_cast<double>(s.image.width) * s.image.height;
-  row.device_ms = m.device_ms;
-  row.wall_ms = median(wall);
-  row.interval_pp = m.interval_evals / px;
-  row.mean_value_pp = m.mean_value_evals / px;
-  row.point_pp = m.point_evals / px;
-  row.undecided = m.undecided;
-  row.passes = m.passes;
-  return row;
+// Every configuration of one scene, frames interleaved (round i renders
+// frame i of each configuration in turn), so that the machine's slow and
+// fast spells fall on all of them alike: on a shared machine the same frame
+// varies by 2x over a minute, and measured one after the other two methods'
+// ratio varied as much.
+std::vector<Row> measure(const vk::Context& ctx, const Scene& s, const std::string& name,
+                         const std::vector<Config>& configs, int frames) {
+  std::vector<std::unique_ptr<Renderer>> renderers;
+  std::vector<Row> rows;
+  for (const Config& c : configs) {
+    auto t0 = std::chrono::steady_clock::now();
+    renderers.push_back(std::make_unique<Renderer>(ctx, s, c.ro));
+    rows.push_back(Row{name, c.label});
+    rows.back().compile_ms = ms_since(t0);
+    renderers.back()->render(s);  // warm-up: lavapipe compiles the pipeline at its first dispatch
+  }
+  std::vector<std::vector<RenderResult>> runs(configs.size());
+  for (int i = 0; i < frames; ++i)
+    for (size_t k = 0; k < configs.size(); ++k) runs[k].push_back(renderers[k]->render(s));
+  const double px = static_cast<double>(s.image.width) * s.image.height;
+  for (size_t k = 0; k < configs.size(); ++k) {
+    std::sort(runs[k].begin(), runs[k].end(),
+              [](const RenderResult& a, const RenderResult& b) { return a.stats.device_ms < b.stats.device_ms; });
+    const RenderStats& m = runs[k][runs[k].size() / 2].stats;
+    std::vector<double> wall;
+    for (const auto& x : runs[k]) wall.push_back(x.stats.wall_ms);
+    Row& row = rows[k];
+    row.device_ms = m.device_ms;
+    row.wall_ms = median(wall);
+    row.interval_pp = m.interval_evals / px;
+    row.mean_value_pp = m.mean_value_evals / px;
+    row.point_pp = m.point_evals / px;
+    row.undecided = m.undecided;
+    row.passes = m.passes;
+  }
+  return rows;
 }
 
 }  // namespace
@@ -108,8 +124,7 @@ int cmd_bench(int argc, char** argv) {
     Scene s = load_scene(dir + "/" + name + ".toml");
     s.image.width = s.image.height = size;
     s.image.beams_per_pixel = 1;
-    for (const Config& c : configs) {
-      Row r = measure(ctx, s, name, c, frames);
+    for (const Row& r : measure(ctx, s, name, configs, frames)) {
       std::printf("%-8s %-14s %10.1f %10.1f %10.1f %9.2f %9.2f %9.2f%s\n", r.scene.c_str(), r.config.c_str(),
                   r.device_ms, r.wall_ms, r.compile_ms, r.interval_pp, r.mean_value_pp, r.point_pp,
                   r.undecided ? "  (undecided beams)" : "");

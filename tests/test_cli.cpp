@@ -384,7 +384,7 @@ TEST_F(CliRender, WritesPngExrAndStats) {
   std::string js = read_file(json);
   ASSERT_FALSE(js.empty()) << json;
   for (const char* key : {"device_ms", "wall_ms", "interval_evals", "point_evals", "undecided", "passes",
-                          "beams_per_level", "device", "driver"})
+                          "beams_per_level", "probe_resolved", "fallback_pixels", "device", "driver"})
     EXPECT_TRUE(contains(js, std::string("\"") + key + "\"")) << "stats lack " << key << "\n" << js;
   EXPECT_GT(json_number(js, "interval_evals"), 0.0) << js;
   EXPECT_GE(json_number(js, "device_ms"), 0.0) << js;

@@ -165,8 +165,10 @@ void Viewer::draw_hud() {
     std::string levels;
     for (uint64_t b : s.beams_per_level) levels += (levels.empty() ? "" : " ") + std::to_string(b);
     ImGui::PushTextWrapPos(0.0f);
-    ImGui::Text("beams per level: %s", levels.c_str());
+    ImGui::Text("beams cast per level: %s", levels.c_str());
     ImGui::PopTextWrapPos();
+    ImGui::Text("samples settled by the probe %llu, pixels searched %llu",
+                static_cast<unsigned long long>(s.probe_resolved), static_cast<unsigned long long>(s.fallback_pixels));
   }
   if (ImGui::TreeNode("device time per pass")) {
     if (ImGui::BeginTable("passes", 2, ImGuiTableFlags_RowBg)) {
