@@ -28,9 +28,10 @@
 // and the grid casts that.
 // Expensive, long-lived: the pipelines (per formula). Per image size:
 // the queue, samples and argument buffers and the descriptor sets. Per frame:
-// the frame parameters and the recorded command buffer. Shading runs in two
-// passes: every pixel, then (indirect, compacted) the few whose centre ray
-// needs the interval search, so that search runs on full subgroups.
+// the frame parameters and the recorded command buffer. Shading runs in three
+// passes: every pixel, then (indirect, compacted) those with a cast piece to
+// march from, then the few whose centre ray needs the interval search, so
+// each runs on full subgroups and only with the code it needs.
 #include "render/beam.h"
 
 #include <algorithm>
@@ -90,16 +91,16 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   }
   args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args", so);
   probe_ = build("beam/probe.comp", {Evaluator::Point, Evaluator::Gradient}, {kU, kS, kS, kS, kS, kS}, "probe", so);
-  // Shading, in two pipelines: pass 0 without the interval search, pass 1
-  // with it, confirmed by the mean-value form along the ray.
-  for (int pass = 0; pass < 2; ++pass) {
+  // Shading, in three pipelines (shaders/beam/shade.comp): every pixel, the
+  // march, the interval search (confirmed by the mean-value form along the ray).
+  const char* shade_names[3] = {"shade", "shade march", "shade search"};
+  for (int pass = 0; pass < 3; ++pass) {
     ShaderOptions sso = so;
-    sso.defines.emplace_back("BC_FALLBACK_PASS", std::to_string(pass));
-    sso.defines.emplace_back("BC_RAY_MEAN_VALUE", std::to_string(pass));
+    sso.defines.emplace_back("BC_SHADE_PASS", std::to_string(pass));
+    sso.defines.emplace_back("BC_RAY_MEAN_VALUE", pass == 2 ? "1" : "0");
     std::vector<Evaluator> evs = {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient};
-    if (pass == 1) evs.push_back(Evaluator::IntervalGradient);
-    (pass == 0 ? shade_ : shade_fallback_) =
-        build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS}, pass == 0 ? "shade" : "shade fallback", sso);
+    if (pass == 2) evs.push_back(Evaluator::IntervalGradient);
+    shade_[pass] = build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS}, shade_names[pass], sso);
   }
   // Per grid, then per probed grid's cast queue.
   args_ = std::make_unique<vk::Buffer>(ctx, 2 * gpu::kMaxBeamLevels * sizeof(glm::uvec4),
@@ -116,7 +117,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   const uint32_t tile = opts_.tile * spp;              // first-grid beam side, in samples
   uint32_t levels = 1;
   while ((tile >> (levels - 1)) > 1) ++levels;
-  if (levels >= gpu::kFallbackSlot) throw Error(ErrorKind::Usage, "beam tile too large");
+  if (levels >= gpu::kSearchSlot) throw Error(ErrorKind::Usage, "beam tile too large");
   const uint32_t tiles_x = (ws + tile - 1) / tile, tiles_y = (hs + tile - 1) / tile;
   const uint32_t capacity = ws * hs;  // cells of the finest grid: bounds every grid
 
@@ -169,8 +170,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     cast_mean_value_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     args_kernel_->bind({&counters, args_.get()});
     probe_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
-    shade_->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});
-    shade_fallback_->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});
+    for (auto& k : shade_) k->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});
     bound_params_ = &params;
     bound_pixels_ = &pixels;
     bound_counters_ = &counters;
@@ -238,16 +238,24 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
       args_pass(gpu::kCounterQueue + l + 1, l + 1, probed(l + 1) ? next * next : 0u, capacity,
                 probed(l + 1) ? 0u : cast_groups_);
   }
-  // Shading, then the pixels it deferred (their count -> indirect arguments).
+  // Shading: every pixel; the pixels it deferred to the march (queue at 0);
+  // those deferred on to the search (queue at capacity). Each count becomes
+  // the next pass's indirect arguments.
   gpu::BeamPass sp{};
   sp.level = glm::uvec4(0, 1, 0, 1);
   sp.queue = glm::uvec4(0, 0, capacity, tiles_x);
   sp.grid.w = capacity;
   sp.work = glm::uvec4(work_map ? 1u : 0u, offsets[levels + 1], width, 0);
-  sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kFallbackSlot, 0, 0, 0);
-  rec.dispatch(*shade_, {width, height, 1}, &sp, "shade");
-  args_pass(gpu::kCounterQueue + gpu::kFallbackSlot, gpu::kFallbackSlot, 0, capacity, 0);
-  rec.dispatch_indirect(*shade_fallback_, *args_, gpu::kFallbackSlot * sizeof(glm::uvec4), &sp, "shade fallback");
+  sp.slots = glm::uvec4(0, gpu::kCounterQueue + gpu::kMarchSlot, 0, 0);
+  rec.dispatch(*shade_[0], {width, height, 1}, &sp, "shade");
+  args_pass(gpu::kCounterQueue + gpu::kMarchSlot, gpu::kMarchSlot, 0, capacity, 0);
+  sp.queue = glm::uvec4(0, capacity, capacity, tiles_x);
+  sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kMarchSlot, gpu::kCounterQueue + gpu::kSearchSlot, 0, 0);
+  rec.dispatch_indirect(*shade_[1], *args_, gpu::kMarchSlot * sizeof(glm::uvec4), &sp, "shade march");
+  args_pass(gpu::kCounterQueue + gpu::kSearchSlot, gpu::kSearchSlot, 0, capacity, 0);
+  sp.queue = glm::uvec4(capacity, 0, 0, tiles_x);  // the last pass defers nothing
+  sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kSearchSlot, 0, 0, 0);
+  rec.dispatch_indirect(*shade_[2], *args_, gpu::kSearchSlot * sizeof(glm::uvec4), &sp, "shade search");
 }
 
 std::vector<uint64_t> BeamScheduler::beams_per_level(const uint32_t* counters) const {

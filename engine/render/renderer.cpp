@@ -168,7 +168,7 @@ RenderResult Renderer::render(const Scene& scene) {
   s.beams_per_level = beam_ ? beam_->beams_per_level(c) : std::vector<uint64_t>{static_cast<uint64_t>(n) * side * side};
   if (beam_) s.interval_evals_per_level = beam_->evals_per_level(c);
   if (beam_) s.probe_resolved = beam_->probe_resolved(c);
-  if (beam_) s.fallback_pixels = c[gpu::kCounterQueue + gpu::kFallbackSlot];
+  if (beam_) s.fallback_pixels = c[gpu::kCounterQueue + gpu::kSearchSlot];
   s.device_memory_bytes = pixels_->size() + params_->size() + counters_->size() + (beam_ ? beam_->memory_bytes() : 0);
   if (beam_ && opts_.work_map) {
     BeamScheduler::WorkMap w = beam_->work_map();

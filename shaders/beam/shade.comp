@@ -2,19 +2,29 @@
 // pixel's samples that the last grid marked with a found piece is a hit
 // (the beam proved the surface may be in its frustum, even where it misses
 // the sample's centre ray); one the probe settled (shaders/beam/probe.comp)
-// is a hit at the root it found. A piece's depth is refined along the centre ray from
-// the piece's near end: F is sampled on the centre ray at steps of one piece
-// length through the piece and a window past it (at grazing incidence the
-// centre ray's root can lie many piece lengths behind the nearest point of
-// the frustum), and the first sign change is refined by bisection to float
-// resolution. (Growing the steps was cheaper but jumped over lobes thinner
-// than a step, into a later root.) With no sign change (a zero without one,
-// such as F = G^2, or a lobe thinner than a step), the interval search of
-// shaders/common/ray_search.glsl over the window and then on to the box's
-// far side, in the fallback pass. Where the centre ray finds no root at all
-// (a feature thinner than the beam), the piece's middle is the depth. Coverage is the fraction of hit samples, the colour the
-// coverage-weighted shade over the background. Pixels that need the interval
-// search are shaded in a second, compacted pass (see main).
+// is a hit at the root it found. A cast piece's depth is refined along the
+// centre ray from the piece's near end: F is sampled on the centre ray at
+// steps of one piece length through the piece and a window past it (at
+// grazing incidence the centre ray's root can lie many piece lengths behind
+// the nearest point of the frustum), and the first sign change is refined
+// to float resolution. (Growing the steps was cheaper but jumped over lobes
+// thinner than a step, into a later root.) With no sign change (a zero
+// without one, such as F = G^2, or a lobe thinner than a step), the interval
+// search of shaders/common/ray_search.glsl over the window and then on to
+// the box's far side. Where the centre ray finds no root at all (a feature
+// thinner than the beam), the piece's middle is the depth. Coverage is the
+// fraction of hit samples, the colour the coverage-weighted shade over the
+// background.
+//
+// Three passes, each its own pipeline holding only the code it runs
+// (BC_SHADE_PASS): lavapipe pays for the code a shader holds even on lanes
+// that skip it (measured: the march compiled out of the per-pixel pass made
+// it 10 ms faster at 512^2), and divergence costs per subgroup.
+//  0: every pixel (2D grid): the probe's roots and the background; a pixel
+//     with a cast piece is appended to the march queue;
+//  1: the march queue (1D, indirect): the march along the centre ray; a
+//     pixel whose march finds no sign change goes on to the search queue;
+//  2: the search queue: the march again, then the interval search.
 layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
 layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
 // The camera's fields, read from a storage buffer copy (see FrameParams).
@@ -22,10 +32,12 @@ layout(std430, set = 0, binding = 6) readonly buffer Cam { FrameParams cam; };
 layout(std430, set = 0, binding = 1) writeonly buffer Out { Pixel pixels[]; };
 layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
 layout(std430, set = 0, binding = 3) readonly buffer S { vec2 samples[]; };
-layout(std430, set = 0, binding = 4) buffer Q { uvec2 queue[]; };  // pixels deferred to the fallback pass
+// Pixels deferred to the next pass: read at bp.queue.x (passes 1, 2), appended
+// at bp.queue.y (passes 0, 1) counting in counter slot bp.slots.y.
+layout(std430, set = 0, binding = 4) buffer Q { uvec2 queue[]; };
 // Work map (bp.work.x == 1): per pixel, shading's interval evaluations at
 // bp.work.y and its point evaluations one image further; pass 0 sets them,
-// the fallback pass adds its own (each pixel has one writer per pass).
+// the later passes add their own (each pixel has one writer per pass).
 layout(std430, set = 0, binding = 5) buffer Wk { uint work[]; };
 layout(push_constant) uniform P { BeamPass bp; };
 
@@ -36,7 +48,7 @@ void flush_work(uvec2 px) {
   flush_counters();
   if (bp.work.x != 1u) return;
   uint k = bp.work.y + px.y * fp.size.x + px.x, n = fp.size.x * fp.size.y;
-  if (BC_FALLBACK_PASS == 1) {
+  if (BC_SHADE_PASS > 0) {
     work[k] += g_interval_evals;
     work[k + n] += g_point_evals;
   } else {
@@ -45,23 +57,41 @@ void flush_work(uvec2 px) {
   }
 }
 
+// Appends pixel px to the next pass's queue (which holds every pixel, so it
+// cannot be full: false, counted, if it were).
+bool defer(uvec2 px) {
+  uint slot = atomicAdd(counters[bp.slots.y], 1u);
+  if (slot >= bp.queue.z) {
+    atomicAdd(counters[kCounterOverflow], 1u);
+    return false;
+  }
+  queue[bp.queue.y + slot] = uvec2(px.y * fp.size.x + px.x, 0u);
+  flush_work(px);
+  return true;
+}
+
 void main() {
-  // Pass 0: every pixel (2D grid). A pixel with a sample that needs the
-  // interval search is appended to the fallback queue instead of being
-  // written. Pass 1: the queued pixels only (1D, indirect), with the search.
-  // Divergence costs per subgroup, so the rare search runs on full subgroups.
-  const bool fallback_pass = BC_FALLBACK_PASS == 1;  // two pipelines: pass 0 holds no search code
   uvec2 px;
-  if (fallback_pass) {
+  if (BC_SHADE_PASS > 0) {
     uint q = gl_WorkGroupID.x * (kLocalSide2D * kLocalSide2D) + gl_LocalInvocationIndex;
     if (q >= min(counters[bp.slots.x], bp.grid.w)) return;
-    uint idx = queue[q].x;
+    uint idx = queue[bp.queue.x + q].x;
     px = uvec2(idx % fp.size.x, idx / fp.size.x);
   } else {
     px = gl_GlobalInvocationID.xy;
     if (px.x >= fp.size.x || px.y >= fp.size.y) return;
   }
   uint s = fp.size.z;
+#if BC_SHADE_PASS == 0
+  // A cast piece (not a root the probe found) needs the march: defer.
+  bool cast_piece = false;
+  for (uint k = 0u; k < s * s; ++k) {
+    uvec2 sample_xy = px * s + uvec2(k % s, k / s);
+    vec2 piece = samples[sample_xy.y * (fp.size.x * s) + sample_xy.x];
+    cast_piece = cast_piece || (piece.x >= 0.0 && piece.y >= 0.0);
+  }
+  if (cast_piece && defer(px)) return;
+#endif
   vec3 rgb = vec3(0.0);
   float hits = 0.0, zmin = uintBitsToFloat(0x7f800000u);
   vec3 nmin = vec3(0.0);
@@ -75,10 +105,12 @@ void main() {
       }
       vec3 o, d;
       make_ray(vec2(px) + (vec2(i, j) + 0.5) / float(s), o, d);
-      // A root the last grid's probe already found (shaders/beam/probe.comp);
-      // else look for it on the centre ray in the piece, then in a window past it.
+      // A root the probe already found; else look for it on the centre ray
+      // in the piece, then in a window past it.
+      float t = piece.y < 0.0 ? piece.x : -1.0;
+#if BC_SHADE_PASS > 0
       float reach = piece.y + fp.beam.y * (piece.y - piece.x);
-      float t0, t1, t = piece.y < 0.0 ? piece.x : -1.0;
+      float t0, t1;
       if (t < 0.0 && clip(o, d, t0, t1)) {
         float a = max(piece.x, t0), c = min(reach, t1), step = piece.y - piece.x;
         if (a <= c) {
@@ -90,8 +122,10 @@ void main() {
             ta = tb;
             fa = fb;
           }
+#if BC_SHADE_PASS == 1
+          if (t < 0.0 && defer(px)) return;  // no sign change: the interval search
+#else
           if (t < 0.0) {
-#if BC_FALLBACK_PASS
             t = search(o, d, a, c);  // the interval search: the first root in the window, if any
             // None: the piece may be a false one (interval overestimation
             // near a singular point or in a fold) in front of the surface the
@@ -99,20 +133,11 @@ void main() {
             // settling for the piece's middle (which made 1% of Kummer's
             // fully covered pixels 10-30% too near).
             if (t < 0.0 && c < t1) t = search(o, d, c, t1);
-#else
-            // Defer the whole pixel to pass 1 (the queue holds every pixel,
-            // so it cannot be full; if it were, the piece's middle stays).
-            uint slot = atomicAdd(counters[kCounterQueue + kFallbackSlot], 1u);
-            if (slot < bp.queue.z) {
-              queue[slot] = uvec2(px.y * fp.size.x + px.x, 0u);
-              flush_work(px);
-              return;
-            }
-            atomicAdd(counters[kCounterOverflow], 1u);
-#endif
           }
+#endif
         }
       }
+#endif
       if (t < 0.0) t = 0.5 * (piece.x + piece.y);
       vec3 p = o + t * d;
       vec3 nrm = surface_normal(p, d);

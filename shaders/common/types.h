@@ -43,8 +43,10 @@ BC_CONST kCounterQueue = 8;      // + level: beams pushed into the queue of that
 // Grids of the beam caster: 16-sample tiles refine to 1 sample in 5 levels;
 // 16 slots leave room for 2^15-sample tiles.
 BC_CONST kMaxBeamLevels = 16;
-// Queue-count slot of the shading fallback queue (no grid uses the last level).
-BC_CONST kFallbackSlot = kMaxBeamLevels - 1;
+// Queue-count slots (and args entries) of shading's march and search queues
+// (shaders/beam/shade.comp): no grid uses the last two levels.
+BC_CONST kMarchSlot = kMaxBeamLevels - 1;
+BC_CONST kSearchSlot = kMaxBeamLevels - 2;
 BC_CONST kCounterLevelEvals = kCounterQueue + kMaxBeamLevels;  // + level: interval evaluations of that grid
 // + level: beams of a probed grid that the probe could not settle (then cast)
 BC_CONST kCounterProbeCast = kCounterLevelEvals + kMaxBeamLevels;
