@@ -63,9 +63,11 @@ void BeamScheduler::set_options(const BeamOptions& bo) {
     cast_groups_ = static_cast<uint32_t>(bo.cast_groups);
   } else {
     // lavapipe runs one workgroup per thread at a time, 8 lanes wide. 2
-    // groups per thread leave each lane ~40 beams of a 10k-beam grid
-    // (measured at 512^2 on 2 threads: 4 groups cast Kummer's and Barth's
-    // 1-pixel grids in 19-27 ms, 8-32 groups in 23-35, one per beam 36-48).
+    // groups per thread leave each lane ~40 beams of a 10k-beam grid.
+    // Measured at 512^2 on 2 threads, A/B with frames interleaved: against
+    // one invocation per beam the casts of Kummer's and Barth's 4-, 2- and
+    // 1-pixel grids take 5-15% less time (torus, blobs: level); 2 to 16
+    // groups in all are within noise of each other.
     const uint32_t threads = std::max(1u, std::thread::hardware_concurrency());
     cast_groups_ = ctx_.info().type == "CPU" ? 2 * threads : 0;
   }

@@ -29,9 +29,10 @@ struct BeamOptions {
   // sample's centre ray changes sign within its parent's piece and
   // `probe_steps` more steps of one sample's precision length is settled
   // without being cast.
-  // Measured (512^2, 1 bpp, lavapipe), frame time against no probe: torus
-  // 72 -> 41 ms, blobs 182 -> 64, Kummer 168 -> 140, Barth 118 -> 112; wider
-  // probes (4, 8) settle few beams.
+  // Measured (512^2, 1 bpp, lavapipe, A/B with frames interleaved), frame
+  // time without -> with the probe: torus 81 -> 57 ms, Kummer 156 -> 123,
+  // Barth 111 -> 90, tangle 83 -> 53, blobs 161 -> 74. Wider probes (4, 8)
+  // settle few beams.
   uint32_t probe_side = 2;
   float probe_steps = 16.0f;
   // Workgroups a grid's cast is dispatched with at most; each invocation

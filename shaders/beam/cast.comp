@@ -255,8 +255,8 @@ void finish_beam(Beam b) {
 // beams j, j + L, j + 2L, ... (L invocations in all) one after another, so
 // the lanes of a subgroup each sum the lengths of many searches and finish
 // closer together than with one search each (measured on lavapipe: with one
-// beam per invocation half of the lanes' steps were idle, and the 1- and
-// 2-sample grids of Kummer and Barth took 1.4-1.8x as long). (Taking the
+// beam per invocation half of the lanes' steps were idle; casting many per
+// invocation made Kummer's and Barth's small grids 5-15% faster). (Taking the
 // next beam from an atomic counter instead balanced better but lost a few
 // beams per frame on lavapipe: an atomic inside this loop.)
 void main() {
