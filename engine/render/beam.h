@@ -90,8 +90,8 @@ class BeamScheduler {
   uint32_t levels_ = 0, tiles_ = 0, capacity_ = 0, cast_capacity_ = 0;
   uint32_t width_ = 0, height_ = 0, spp_ = 1, tile_samples_ = 0;
   bool work_recorded_ = false;
-  uint32_t probe_from_ = 0;
-  uint32_t cast_groups_ = 0;  // resolved BeamOptions::cast_groups  // the first probed grid (levels_: none); every later one is too
+  uint32_t probe_from_ = 0;   // the first probed grid (levels_: none); every later one is too
+  uint32_t cast_groups_ = 0;  // resolved BeamOptions::cast_groups
   std::vector<uint32_t> work_offsets_;  // per grid, then the probe, then shading
   const vk::Buffer *bound_params_ = nullptr, *bound_pixels_ = nullptr, *bound_counters_ = nullptr;
 };

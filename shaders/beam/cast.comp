@@ -42,6 +42,8 @@ layout(std430, set = 0, binding = 3) buffer S { vec2 samples[]; };   // found pi
 layout(std430, set = 0, binding = 4) writeonly buffer Wk { uint work[]; };
 layout(push_constant) uniform P { BeamPass bp; };
 
+#include "common/beam_samples.glsl"
+
 
 uint g_interval_evals = 0u, g_mean_value_evals = 0u;
 // The camera, read from its storage buffer once per invocation (main): the
@@ -132,14 +134,6 @@ bool piece_may_hold_surface(vec2 SX, vec2 SY, vec2 W, BeamRays br) {
 #else
   return true;
 #endif
-}
-
-// Marks every sample of a square of the sample grid with a found piece: the
-// fallback for a child with no room in the next queue (a coarser, still
-// conservative answer; counted as an overflow).
-void write_samples(uvec2 origin, uint side, vec2 piece) {
-  for (uint y = origin.y; y < min(origin.y + side, bp.grid.z); ++y)
-    for (uint x = origin.x; x < min(origin.x + side, bp.grid.y); ++x) samples[y * bp.grid.y + x] = piece;
 }
 
 // One beam: its cell, rectangle, rays and width, and the state of its

@@ -32,6 +32,7 @@ layout(std430, set = 0, binding = 5) readonly buffer Cam { FrameParams cam; };
 layout(push_constant) uniform P { BeamPass bp; };
 
 #include "common/ray_common.glsl"
+#include "common/beam_samples.glsl"
 
 // Per beam of this workgroup: how many of its samples found no sign change.
 shared uint s_unsettled[kLocalSize1D];
@@ -105,6 +106,5 @@ void main() {
     return;
   }
   atomicAdd(counters[kCounterOverflow], 1u);
-  for (uint y = origin.y; y < min(origin.y + side, bp.grid.z); ++y)
-    for (uint x = origin.x; x < min(origin.x + side, bp.grid.y); ++x) samples[y * bp.grid.y + x] = vec2(w0, cam.tol.w);
+  write_samples(origin, side, vec2(w0, cam.tol.w));
 }

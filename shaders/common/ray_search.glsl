@@ -48,9 +48,9 @@ vec2 f_on_segment(vec3 o, vec3 d, vec2 t) {
 }
 
 // First t in [t0, t1] where the surface is (or may be), or -1. A segment
-// no longer than leaf_abs + leaf_rel * t is a leaf; a leaf's sign change is
-// refined to float resolution.
-float search_leaves(vec3 o, vec3 d, float t0, float t1, float leaf_abs, float leaf_rel) {
+// no longer than fp.tol.x * t is a leaf; a leaf's sign change is refined to
+// float resolution.
+float search(vec3 o, vec3 d, float t0, float t1) {
   float span = t1 - t0;
   uint n = 1u;
   uint budget = uint(fp.tol.y);
@@ -66,7 +66,7 @@ float search_leaves(vec3 o, vec3 d, float t0, float t1, float leaf_abs, float le
     }
     vec2 f = f_on_segment(o, d, vec2(ta, tb));
     if (!iv_is_empty(f) && iv_has_zero(f)) {
-      if (w > leaf_abs + leaf_rel * max(ta, 0.0) && level < kMaxSearchLevel) {
+      if (w > fp.tol.x * max(ta, 0.0) && level < kMaxSearchLevel) {
         n = 2u * n;  // descend, nearer half first
         continue;
       }
@@ -85,6 +85,3 @@ float search_leaves(vec3 o, vec3 d, float t0, float t1, float leaf_abs, float le
     if (n == 1u) return candidate;      // carried past the root: searched it all
   }
 }
-
-// The ray method's search: leaves of fp.tol.x of their depth.
-float search(vec3 o, vec3 d, float t0, float t1) { return search_leaves(o, d, t0, t1, 0.0, fp.tol.x); }
