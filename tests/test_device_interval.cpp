@@ -166,6 +166,67 @@ INSTANTIATE_TEST_SUITE_P(AllOpsAndSurfaces, DeviceSoundness,
                                   (std::get<1>(p.param) ? "_exact" : "_fast") + (std::get<2>(p.param) ? "_mvf" : "");
                          });
 
+// The interval gradient itself (the generated code drops structural zeros
+// and folds constant derivatives, engine/codegen/interval_emit.cpp): at
+// random points of random boxes, the derivatives of F (forward mode in
+// double) must lie in the device's enclosures. The slack (1e-9 relative,
+// 1e-10 absolute) only absorbs the double evaluation's own rounding; a
+// float enclosure is wider than that, and a wrong term far more.
+class DeviceGradientSoundness : public ::testing::TestWithParam<std::tuple<int, bool>> {};
+
+TEST_P(DeviceGradientSoundness, DerivativesLieInTheDeviceEnclosures) {
+  const Case& c = kCases[std::get<0>(GetParam())];
+  bool exact = std::get<1>(GetParam());
+  Expr e = parse(c.formula);
+  ShaderOptions so;
+  so.widen_exact = exact;
+  DeviceEvaluator ev(test::device(), e, Evaluator::IntervalGradient, so, false, true);
+
+  std::mt19937 rng(777u + static_cast<unsigned>(std::get<0>(GetParam())));
+  std::vector<Box> boxes(kBoxes);
+  for (Box& b : boxes)
+    for (int a = 0; a < 3; ++a) random_axis(rng, c.scale, b.lo[a], b.hi[a]);
+  std::vector<std::array<glm::vec2, 4>> got = ev.interval_gradients(boxes);
+
+  long checked = 0, violations = 0;
+  std::string first;
+  for (int i = 0; i < kBoxes; ++i) {
+    const Box& b = boxes[i];
+    for (int k = 0; k < kPointsPerBox; ++k) {
+      float p[3];
+      for (int a = 0; a < 3; ++a) p[a] = inside(rng, b.lo[a], b.hi[a]);
+      Gradient g = eval_gradient(e, p[0], p[1], p[2]);
+      const double d[3] = {g.dx, g.dy, g.dz};
+      if (!std::isfinite(g.v) || !std::isfinite(d[0]) || !std::isfinite(d[1]) || !std::isfinite(d[2])) continue;
+      for (int a = 0; a < 3; ++a) {
+        ++checked;
+        double lo = got[i][1 + a].x, hi = got[i][1 + a].y, slack = 1e-9 * std::fabs(d[a]) + 1e-10;
+        if (lo - slack <= d[a] && d[a] <= hi + slack) continue;
+        if (++violations == 1) {
+          char buf[512];
+          std::snprintf(buf, sizeof buf,
+                        "box [%.9g,%.9g]x[%.9g,%.9g]x[%.9g,%.9g] point (%.9g,%.9g,%.9g): dF/d%c = %.17g, device "
+                        "[%.9g, %.9g]",
+                        b.lo.x, b.hi.x, b.lo.y, b.hi.y, b.lo.z, b.hi.z, p[0], p[1], p[2], "xyz"[a], d[a], lo, hi);
+          first = buf;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(violations, 0) << c.name << " (" << c.formula << ", widen " << (exact ? "exact" : "fast")
+                           << "): " << violations << " of " << checked << " derivatives; first: " << first;
+  EXPECT_GT(checked, 3L * kBoxes * kPointsPerBox / 4) << "too few points with a finite gradient in " << c.name;
+  test::expect_no_validation();
+}
+
+INSTANTIATE_TEST_SUITE_P(AllOpsAndSurfaces, DeviceGradientSoundness,
+                         ::testing::Combine(::testing::Range(0, static_cast<int>(std::size(kCases))),
+                                            ::testing::Bool()),
+                         [](const auto& p) {
+                           return std::string(kCases[std::get<0>(p.param)].name) +
+                                  (std::get<1>(p.param) ? "_exact" : "_fast");
+                         });
+
 // Tightness: sound is not enough, the enclosure must be close to the range.
 struct TightCase {
   const char* formula;

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "codegen/embedded.h"
+#include "codegen/interval_emit.h"
 #include "util/error.h"
 
 namespace beamcast {
@@ -21,49 +22,12 @@ std::string_view source(std::string_view path) {
 }
 }  // namespace embedded
 
+using codegen::float_down;
+using codegen::float_lit;
+using codegen::float_up;
+
 namespace {
 
-uint32_t bits(float f) {
-  uint32_t u;
-  std::memcpy(&u, &f, 4);
-  return u;
-}
-// A float literal that is exact: GLSL has no hex floats, so spell the bits (not a constant expression, so never in a const initialiser).
-std::string float_lit(float f) {
-  std::ostringstream os;
-  os << "uintBitsToFloat(0x" << std::hex << bits(f) << "u)";
-  return os.str();
-}
-// The largest float <= v and the smallest float >= v.
-float float_down(double v) {
-  float f = static_cast<float>(v);
-  if (static_cast<double>(f) > v) f = std::nextafter(f, -INFINITY);
-  return f;
-}
-float float_up(double v) {
-  float f = static_cast<float>(v);
-  if (static_cast<double>(f) < v) f = std::nextafter(f, INFINITY);
-  return f;
-}
-
-const char* type_of(Evaluator w) {
-  switch (w) {
-    case Evaluator::Interval: return "vec2";
-    case Evaluator::Point: return "float";
-    case Evaluator::Gradient: return "vec4";
-    case Evaluator::IntervalGradient: return "IG";
-  }
-  return "";
-}
-const char* prefix_of(Evaluator w) {
-  switch (w) {
-    case Evaluator::Interval: return "i_";
-    case Evaluator::Point: return "p_";
-    case Evaluator::Gradient: return "g_";
-    case Evaluator::IntervalGradient: return "ig_";
-  }
-  return "";
-}
 const char* lib_of(Evaluator w) {
   switch (w) {
     case Evaluator::Interval: return "lib/interval.glsl";
@@ -74,32 +38,17 @@ const char* lib_of(Evaluator w) {
   return "";
 }
 
-std::string leaf_value(const Node& n, Evaluator w) {
+// The point (float) and gradient (vec4 dual number) evaluators' leaves.
+std::string leaf_value(const Node& n, bool gradient) {
   const char* var = n.op == Op::VarX ? "x" : n.op == Op::VarY ? "y" : "z";
-  switch (w) {
-    case Evaluator::Interval: return n.op == Op::VarX ? "X" : n.op == Op::VarY ? "Y" : "Z";
-    case Evaluator::Point: return std::string("p.") + var;
-    case Evaluator::Gradient:
-      return std::string("vec4(p.") + var + (n.op == Op::VarX ? ", 1.0, 0.0, 0.0)"
-                                            : n.op == Op::VarY ? ", 0.0, 1.0, 0.0)"
-                                                               : ", 0.0, 0.0, 1.0)");
-    case Evaluator::IntervalGradient:
-      return n.op == Op::VarX ? "IG(X, vec2(1.0), vec2(0.0), vec2(0.0))"
-             : n.op == Op::VarY ? "IG(Y, vec2(0.0), vec2(1.0), vec2(0.0))"
-                                : "IG(Z, vec2(0.0), vec2(0.0), vec2(1.0))";
-  }
-  return "";
+  if (!gradient) return std::string("p.") + var;
+  return std::string("vec4(p.") + var + (n.op == Op::VarX ? ", 1.0, 0.0, 0.0)"
+                                        : n.op == Op::VarY ? ", 0.0, 1.0, 0.0)"
+                                                           : ", 0.0, 0.0, 1.0)");
 }
-
-std::string const_value(const Node& n, Evaluator w) {
-  switch (w) {
-    case Evaluator::Interval: return "vec2(" + float_lit(float_down(n.lo)) + ", " + float_lit(float_up(n.hi)) + ")";
-    case Evaluator::Point: return float_lit(static_cast<float>(0.5 * (n.lo + n.hi)));
-    case Evaluator::Gradient: return "vec4(" + float_lit(static_cast<float>(0.5 * (n.lo + n.hi))) + ", 0.0, 0.0, 0.0)";
-    case Evaluator::IntervalGradient:
-      return "IG(" + const_value(n, Evaluator::Interval) + ", vec2(0.0), vec2(0.0), vec2(0.0))";
-  }
-  return "";
+std::string const_value(const Node& n, bool gradient) {
+  std::string mid = float_lit(static_cast<float>(0.5 * (n.lo + n.hi)));
+  return gradient ? "vec4(" + mid + ", 0.0, 0.0, 0.0)" : mid;
 }
 
 // Replaces each line `#include "PATH"` with the embedded shaders/PATH (once).
@@ -121,24 +70,23 @@ std::string expand_includes(std::string_view text, std::set<std::string>& seen) 
 }  // namespace
 
 std::string generate_evaluator(const Expr& e, Evaluator w) {
+  if (w == Evaluator::Interval || w == Evaluator::IntervalGradient)
+    return codegen::generate_interval_evaluator(e, w == Evaluator::IntervalGradient);
+  // The point and gradient evaluators: one library call per node.
+  const bool gradient = w == Evaluator::Gradient;
+  const char* T = gradient ? "vec4" : "float";
+  const char* P = gradient ? "g_" : "p_";
   std::ostringstream os;
-  const char* T = type_of(w);
-  const char* P = prefix_of(w);
-  const char* fn = w == Evaluator::Interval           ? "bc_f_interval(vec2 X, vec2 Y, vec2 Z)"
-                   : w == Evaluator::IntervalGradient ? "bc_f_interval_gradient(vec2 X, vec2 Y, vec2 Z)"
-                   : w == Evaluator::Point            ? "bc_f_point(vec3 p)"
-                                                      : "bc_f_gradient(vec3 p)";
-  const bool interval = w == Evaluator::Interval || w == Evaluator::IntervalGradient;
-  os << "// Generated from: " << e.formula << "\n" << T << " " << fn << " {\n";
-  if (interval) os << "  bc_empty = false;\n";
+  os << "// Generated from: " << e.formula << "\n"
+     << T << (gradient ? " bc_f_gradient(vec3 p) {\n" : " bc_f_point(vec3 p) {\n");
   for (size_t i = 0; i < e.nodes.size(); ++i) {
     const Node& n = e.nodes[i];
     os << "  " << T << " v" << i << " = ";
     switch (n.op) {
-      case Op::Const: os << const_value(n, w); break;
+      case Op::Const: os << const_value(n, gradient); break;
       case Op::VarX:
       case Op::VarY:
-      case Op::VarZ: os << leaf_value(n, w); break;
+      case Op::VarZ: os << leaf_value(n, gradient); break;
       case Op::PowI: os << P << "powi(v" << n.a << ", " << n.n << ")"; break;
       case Op::Neg:
       case Op::Sqrt:
@@ -159,12 +107,7 @@ std::string generate_evaluator(const Expr& e, Evaluator w) {
     }
     os << ";\n";
   }
-  if (w == Evaluator::Interval)
-    os << "  return bc_empty ? IV_EMPTY : v" << e.root << ";\n}\n";
-  else if (w == Evaluator::IntervalGradient)  // the caller reads bc_empty
-    os << "  return v" << e.root << ";\n}\n";
-  else
-    os << "  return v" << e.root << ";\n}\n";
+  os << "  return v" << e.root << ";\n}\n";
   return os.str();
 }
 
@@ -234,12 +177,15 @@ std::string assemble_shader(const Expr& e, const std::string& pass, const std::v
   os << embedded::source("common/types.h") << "\n";
   // The interval library is always present: passes use its helpers, and the
   // interval-gradient library (and the mean-value form) is built on it.
+  // The generated interval code may also negate and subtract
+  // (engine/codegen/interval_emit.cpp).
   std::vector<std::string> iv_ops = ops;
+  iv_ops.emplace_back("neg");
+  iv_ops.emplace_back("sub");
   bool ig = std::find(evaluators.begin(), evaluators.end(), Evaluator::IntervalGradient) != evaluators.end();
   if (ig) {
     for (const std::string& n : library_closure(std::string(embedded::source(lib_of(Evaluator::IntervalGradient))), ops))
       iv_ops.push_back(n);
-    iv_ops.emplace_back("sub");  // the mean-value form's B - m
   }
   os << library_sections(std::string(embedded::source(lib_of(Evaluator::Interval))), iv_ops);
   for (Evaluator w : evaluators)

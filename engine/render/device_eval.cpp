@@ -9,14 +9,17 @@
 namespace beamcast {
 
 DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluator which, const ShaderOptions& opts,
-                                 bool throughput)
-    : ctx_(ctx), which_(which) {
+                                 bool throughput, bool with_gradients)
+    : ctx_(ctx), which_(which), with_gradients_(with_gradients) {
   if (throughput && which != Evaluator::Interval) throw Error(ErrorKind::Internal, "throughput mode is interval only");
+  if (with_gradients && which != Evaluator::IntervalGradient)
+    throw Error(ErrorKind::Internal, "interval gradients need the interval-gradient evaluator");
   auto t0 = std::chrono::steady_clock::now();
   ShaderOptions o = opts;
-  // Modes of shaders/eval/eval.comp; the interval-gradient evaluator is
-  // exercised through the mean-value form it serves (mode 4).
+  // Modes of shaders/eval/eval.comp: the interval-gradient evaluator through
+  // the mean-value form it serves (mode 4), or its own enclosures (mode 5).
   const char* mode = throughput                               ? "3"
+                     : with_gradients                         ? "5"
                      : which == Evaluator::IntervalGradient   ? "4"
                      : which == Evaluator::Gradient           ? "2"
                      : which == Evaluator::Point              ? "1"
@@ -38,9 +41,10 @@ DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluato
 DeviceEvaluator::~DeviceEvaluator() = default;
 
 void DeviceEvaluator::run(const std::vector<glm::vec4>& in, uint32_t count, std::vector<glm::vec4>& out) {
-  out.assign(count, glm::vec4(0.0f));
+  const uint32_t per = with_gradients_ ? 2 : 1;  // output vec4s per input
+  out.assign(per * count, glm::vec4(0.0f));
   if (count == 0) return;
-  VkDeviceSize in_bytes = in.size() * sizeof(glm::vec4), out_bytes = count * sizeof(glm::vec4);
+  VkDeviceSize in_bytes = in.size() * sizeof(glm::vec4), out_bytes = per * count * sizeof(glm::vec4);
   bool rebind = false;
   if (!in_ || in_->size() < in_bytes) {
     in_ = std::make_unique<vk::Buffer>(ctx_, in_bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
@@ -60,17 +64,35 @@ void DeviceEvaluator::run(const std::vector<glm::vec4>& in, uint32_t count, std:
   std::memcpy(out.data(), out_->data(), out_bytes);
 }
 
-std::vector<glm::vec2> DeviceEvaluator::intervals(const std::vector<Box>& boxes) {
-  if (which_ != Evaluator::Interval && which_ != Evaluator::IntervalGradient)
-    throw Error(ErrorKind::Internal, "not an interval evaluator");
+namespace {
+std::vector<glm::vec4> box_inputs(const std::vector<Box>& boxes) {
   std::vector<glm::vec4> in;
   in.reserve(2 * boxes.size());
   for (const Box& b : boxes) {
     in.emplace_back(b.lo, 0.0f);
     in.emplace_back(b.hi, 0.0f);
   }
+  return in;
+}
+}  // namespace
+
+std::vector<std::array<glm::vec2, 4>> DeviceEvaluator::interval_gradients(const std::vector<Box>& boxes) {
+  if (!with_gradients_) throw Error(ErrorKind::Internal, "not an interval-gradient evaluator");
   std::vector<glm::vec4> out;
-  run(in, static_cast<uint32_t>(boxes.size()), out);
+  run(box_inputs(boxes), static_cast<uint32_t>(boxes.size()), out);
+  std::vector<std::array<glm::vec2, 4>> r(boxes.size());
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    const glm::vec4 &a = out[2 * i], &b = out[2 * i + 1];
+    r[i] = {glm::vec2(a.x, a.y), glm::vec2(a.z, a.w), glm::vec2(b.x, b.y), glm::vec2(b.z, b.w)};
+  }
+  return r;
+}
+
+std::vector<glm::vec2> DeviceEvaluator::intervals(const std::vector<Box>& boxes) {
+  if ((which_ != Evaluator::Interval && which_ != Evaluator::IntervalGradient) || with_gradients_)
+    throw Error(ErrorKind::Internal, "not an interval evaluator");
+  std::vector<glm::vec4> out;
+  run(box_inputs(boxes), static_cast<uint32_t>(boxes.size()), out);
   std::vector<glm::vec2> r(out.size());
   for (size_t i = 0; i < out.size(); ++i) r[i] = {out[i].x, out[i].y};
   return r;

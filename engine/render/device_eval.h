@@ -21,12 +21,17 @@ class DeviceEvaluator {
  public:
   // `throughput`: the interval kernel evaluates 64 sub-boxes of each box
   // (eval.comp mode 3) and returns their hull: for measuring evaluations/s.
+  // `with_gradients` (Evaluator::IntervalGradient only): interval_gradients()
+  // in place of the mean-value form (eval.comp mode 5).
   DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluator which, const ShaderOptions& opts = {},
-                  bool throughput = false);
+                  bool throughput = false, bool with_gradients = false);
   ~DeviceEvaluator();
   // Interval mode: (lo, hi) per box; an empty enclosure is (+inf, -inf).
   // With Evaluator::IntervalGradient: the mean-value form's enclosure.
   std::vector<glm::vec2> intervals(const std::vector<Box>& boxes);
+  // Interval-gradient mode (with_gradients): per box the enclosures of F,
+  // dF/dx, dF/dy, dF/dz (all empty where F is undefined on the whole box).
+  std::vector<std::array<glm::vec2, 4>> interval_gradients(const std::vector<Box>& boxes);
   // Point mode: F(p); gradient mode: (F, dF/dx, dF/dy, dF/dz).
   std::vector<float> points(const std::vector<glm::vec3>& pts);
   std::vector<glm::vec4> gradients(const std::vector<glm::vec3>& pts);
@@ -38,6 +43,7 @@ class DeviceEvaluator {
   void run(const std::vector<glm::vec4>& in, uint32_t count, std::vector<glm::vec4>& out);
   const vk::Context& ctx_;
   Evaluator which_;
+  bool with_gradients_ = false;
   double compile_ms_ = 0.0, last_device_ms_ = 0.0;
   bool from_cache_ = false;
   std::unique_ptr<vk::Kernel> kernel_;

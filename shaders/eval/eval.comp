@@ -5,7 +5,9 @@
 // 3: throughput: kThroughputEvals interval evaluations per invocation (the
 // box cut into slabs along its diagonal, so no sub-expression is loop
 // invariant), one store of their hull: measures evaluation, not memory;
-// 4: the mean-value form over a box (shaders/common/mvf.glsl), as mode 0.
+// 4: the mean-value form over a box (shaders/common/mvf.glsl), as mode 0;
+// 5: the interval gradient over a box (out: two vec4 per box, (v, dF/dx) and
+// (dF/dy, dF/dz), all empty where F is undefined on the whole box).
 layout(local_size_x = kLocalSize1D) in;
 layout(std140, set = 0, binding = 0) uniform U { EvalParams ep; };
 layout(std430, set = 0, binding = 1) readonly buffer In { vec4 inputs[]; };
@@ -27,6 +29,12 @@ void main() {
   vec4 lo = inputs[2 * i], hi = inputs[2 * i + 1];
   vec2 r = bc_f_mean_value(vec2(lo.x, hi.x), vec2(lo.y, hi.y), vec2(lo.z, hi.z));
   outputs[i] = vec4(r, 0.0, 0.0);
+#elif BC_EVAL_MODE == 5
+  vec4 lo = inputs[2 * i], hi = inputs[2 * i + 1];
+  IG g = bc_f_interval_gradient(vec2(lo.x, hi.x), vec2(lo.y, hi.y), vec2(lo.z, hi.z));
+  if (bc_empty) g = IG(IV_EMPTY, IV_EMPTY, IV_EMPTY, IV_EMPTY);
+  outputs[2 * i] = vec4(g.v, g.x);
+  outputs[2 * i + 1] = vec4(g.y, g.z);
 #elif BC_EVAL_MODE == 2
   outputs[i] = bc_f_gradient(inputs[i].xyz);
 #else

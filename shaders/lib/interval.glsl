@@ -87,6 +87,14 @@ vec2 i_mul(vec2 a, vec2 b) {
   float p2 = iv_prod(a.y, b.x), p3 = iv_prod(a.y, b.y);
   return vec2(dn(min(min(p0, p1), min(p2, p3))), up(max(max(p0, p1), max(p2, p3))));
 }
+// Products with a constant c of known sign, which the code generator picks
+// (engine/codegen/interval_emit.cpp): the end points pair up, so a float c
+// takes 2 products and an interval c 4 and 2 comparisons, where i_mul takes
+// 4, 6 and the NaN checks (c is finite and nonzero: no 0 * inf).
+vec2 i_mul_pos(vec2 a, float c) { return vec2(dn(a.x * c), up(a.y * c)); }
+vec2 i_mul_neg(vec2 a, float c) { return vec2(dn(a.y * c), up(a.x * c)); }
+vec2 i_mul_pos(vec2 a, vec2 c) { return vec2(dn(min(a.x * c.x, a.x * c.y)), up(max(a.y * c.x, a.y * c.y))); }
+vec2 i_mul_neg(vec2 a, vec2 c) { return vec2(dn(min(a.y * c.x, a.y * c.y)), up(max(a.x * c.x, a.x * c.y))); }
 
 //@section div needs mul
 // Vulkan bounds division by 2.5 ulp for |divisor| in [2^-126, 2^126]. Divisor
