@@ -22,8 +22,9 @@
 // Every step encloses what the generic code encloses (the same end-point
 // products, or a constant enclosed in double), so soundness carries over;
 // the natural evaluator (bc_f_interval) shares the value half.
-// Measured on Kummer: the interval gradient drops from 43 interval products
-// and 40 sums to 15 products (8 of them by constants) and 14 sums.
+// On Kummer the interval gradient drops from 58 interval products, 58 sums
+// and 8 powers to 23 products (12 of them by constants), 19 sums and 4
+// powers, and the casts that use it run in about half the time.
 #include "codegen/interval_emit.h"
 
 #include <cmath>
