@@ -23,7 +23,10 @@ struct BeamOptions {
   float window = 32.0f;
   // Beams up to this many pixels wide confirm pieces with the mean-value
   // form (tighter near the surface, ~6 natural evaluations each; 0: never).
-  float mean_value_max_side = 4.0f;  // measured: ~10% faster than 16 or 2 on the gallery
+  // Measured: ~10% faster than 16 or 2 on the gallery; since the interval
+  // gradient is specialised (engine/codegen/interval_emit.cpp), 8 and 16 are
+  // within noise of 4 (Kummer, Barth, torus at 512^2, frames interleaved).
+  float mean_value_max_side = 4.0f;
   // Grids of beams up to `probe_side` samples wide (at most kMaxProbeSide; 0:
   // none) are probed first (shaders/beam/probe.comp): a beam whose every
   // sample's centre ray changes sign within its parent's piece and
