@@ -102,6 +102,13 @@ void random_axis(std::mt19937& rng, float scale, float& lo, float& hi) {
   if (lo > hi) std::swap(lo, hi);
 }
 
+std::vector<Box> random_boxes(std::mt19937& rng, float scale) {
+  std::vector<Box> boxes(kBoxes);
+  for (Box& b : boxes)
+    for (int a = 0; a < 3; ++a) random_axis(rng, scale, b.lo[a], b.hi[a]);
+  return boxes;
+}
+
 float inside(std::mt19937& rng, float lo, float hi) {
   float r = std::uniform_real_distribution<float>(0.0f, 1.0f)(rng);
   if (r < 0.125f) return lo;  // corners are the worst case of many rules
@@ -122,9 +129,7 @@ TEST_P(DeviceSoundness, ExactValueLiesInTheDeviceInterval) {
   DeviceEvaluator ev(test::device(), e, mean_value ? Evaluator::IntervalGradient : Evaluator::Interval, so);
 
   std::mt19937 rng(12345u + static_cast<unsigned>(std::get<0>(GetParam())));
-  std::vector<Box> boxes(kBoxes);
-  for (Box& b : boxes)
-    for (int a = 0; a < 3; ++a) random_axis(rng, c.scale, b.lo[a], b.hi[a]);
+  std::vector<Box> boxes = random_boxes(rng, c.scale);
   std::vector<glm::vec2> got = ev.intervals(boxes);
 
   long pairs = 0, violations = 0, defined = 0;
@@ -183,9 +188,7 @@ TEST_P(DeviceGradientSoundness, DerivativesLieInTheDeviceEnclosures) {
   DeviceEvaluator ev(test::device(), e, Evaluator::IntervalGradient, so, false, true);
 
   std::mt19937 rng(777u + static_cast<unsigned>(std::get<0>(GetParam())));
-  std::vector<Box> boxes(kBoxes);
-  for (Box& b : boxes)
-    for (int a = 0; a < 3; ++a) random_axis(rng, c.scale, b.lo[a], b.hi[a]);
+  std::vector<Box> boxes = random_boxes(rng, c.scale);
   std::vector<std::array<glm::vec2, 4>> got = ev.interval_gradients(boxes);
 
   long checked = 0, violations = 0;

@@ -1,9 +1,6 @@
 // Expr → GLSL, and shader assembly from fragments (see glsl.h).
 #include "codegen/glsl.h"
 
-#include <cmath>
-#include <cstdint>
-#include <cstring>
 #include <algorithm>
 #include <set>
 #include <sstream>
@@ -22,9 +19,7 @@ std::string_view source(std::string_view path) {
 }
 }  // namespace embedded
 
-using codegen::float_down;
 using codegen::float_lit;
-using codegen::float_up;
 
 namespace {
 
