@@ -62,16 +62,16 @@ BeamRays beam_rays(vec2 SX, vec2 SY) {
   float ka = fp.forward.w * fp.right.w, k = fp.forward.w;
   vec3 e = g_eye, f = g_forward, r = g_right, u = g_up;
   vec3 lat0 = vec3(ka * r.x, ka * r.y, ka * r.z), lat1 = vec3(k * u.x, k * u.y, k * u.z);
-  vec2 ox = i_add(i_mul(SX, vec2(lat0.x)), i_mul(SY, vec2(lat1.x)));
-  vec2 oy = i_add(i_mul(SX, vec2(lat0.y)), i_mul(SY, vec2(lat1.y)));
-  vec2 oz = i_add(i_mul(SX, vec2(lat0.z)), i_mul(SY, vec2(lat1.z)));
+  vec2 ox = i_add(i_mul_s(SX, lat0.x), i_mul_s(SY, lat1.x));
+  vec2 oy = i_add(i_mul_s(SX, lat0.y), i_mul_s(SY, lat1.y));
+  vec2 oz = i_add(i_mul_s(SX, lat0.z), i_mul_s(SY, lat1.z));
   if (fp.eye.w == 0.0)
     return BeamRays(vec2(e.x), vec2(e.y), vec2(e.z), i_add(vec2(f.x), ox), i_add(vec2(f.y), oy), i_add(vec2(f.z), oz));
   return BeamRays(i_add(vec2(e.x), ox), i_add(vec2(e.y), oy), i_add(vec2(e.z), oz), vec2(f.x), vec2(f.y), vec2(f.z));
 }
 
 vec2 iv_dot(vec2 ax, vec2 ay, vec2 az, vec3 v) {
-  return i_add(i_add(i_mul(ax, vec2(v.x)), i_mul(ay, vec2(v.y))), i_mul(az, vec2(v.z)));
+  return i_add(i_add(i_mul_s(ax, v.x), i_mul_s(ay, v.y)), i_mul_s(az, v.z));
 }
 vec2 iv_dot2(vec2 ax, vec2 ay, vec2 az, vec2 bx, vec2 by, vec2 bz) {
   return i_add(i_add(i_mul(ax, bx), i_mul(ay, by)), i_mul(az, bz));
@@ -90,11 +90,11 @@ vec2 mean_value_in_beam(vec2 SX, vec2 SY, vec2 W, BeamRays br, IG g) {
   vec2 gr = iv_dot(g.x, g.y, g.z, g_right), gu = iv_dot(g.x, g.y, g.z, g_up);
   vec2 dw = iv_dot2(g.x, g.y, g.z, br.bx, br.by, br.bz);
   vec2 scale = fp.eye.w == 0.0 ? W : vec2(1.0);
-  vec2 dsx = i_mul(i_mul(gr, vec2(ka)), scale), dsy = i_mul(i_mul(gu, vec2(k)), scale);
+  vec2 dsx = i_mul(i_mul_s(gr, ka), scale), dsy = i_mul(i_mul_s(gu, k), scale);
   vec3 m = vec3(0.5 * (SX.x + SX.y), 0.5 * (SY.x + SY.y), 0.5 * (W.x + W.y));
   BeamRays mr = beam_rays(vec2(m.x), vec2(m.y));  // a tiny box around P^-1(m)
-  vec2 gm = bc_f_interval(i_add(mr.ax, i_mul(vec2(m.z), mr.bx)), i_add(mr.ay, i_mul(vec2(m.z), mr.by)),
-                          i_add(mr.az, i_mul(vec2(m.z), mr.bz)));
+  vec2 gm = bc_f_interval(i_add(mr.ax, i_mul_s(mr.bx, m.z)), i_add(mr.ay, i_mul_s(mr.by, m.z)),
+                          i_add(mr.az, i_mul_s(mr.bz, m.z)));
   if (iv_is_empty(gm)) return IV_ENTIRE;
   return i_add(gm, i_add(i_add(i_mul(dw, i_sub(W, vec2(m.z))), i_mul(dsx, i_sub(SX, vec2(m.x)))),
                          i_mul(dsy, i_sub(SY, vec2(m.y)))));

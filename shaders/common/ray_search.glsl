@@ -23,9 +23,9 @@
 const float kCandidateWindow = 64.0;
 
 vec2 f_on_segment(vec3 o, vec3 d, vec2 t) {
-  vec2 X = i_add(vec2(o.x), i_mul(t, vec2(d.x)));
-  vec2 Y = i_add(vec2(o.y), i_mul(t, vec2(d.y)));
-  vec2 Z = i_add(vec2(o.z), i_mul(t, vec2(d.z)));
+  vec2 X = i_add(vec2(o.x), i_mul_s(t, d.x));
+  vec2 Y = i_add(vec2(o.y), i_mul_s(t, d.y));
+  vec2 Z = i_add(vec2(o.z), i_mul_s(t, d.z));
   g_interval_evals++;
   vec2 f = bc_f_interval(X, Y, Z);
 #if BC_RAY_MEAN_VALUE
@@ -36,10 +36,10 @@ vec2 f_on_segment(vec3 o, vec3 d, vec2 t) {
   if (iv_is_empty(f) || !iv_has_zero(f)) return f;
   IG g = bc_f_interval_gradient(X, Y, Z);
   if (bc_empty) return f;
-  vec2 dg = i_add(i_add(i_mul(g.x, vec2(d.x)), i_mul(g.y, vec2(d.y))), i_mul(g.z, vec2(d.z)));
+  vec2 dg = i_add(i_add(i_mul_s(g.x, d.x), i_mul_s(g.y, d.y)), i_mul_s(g.z, d.z));
   float m = 0.5 * (t.x + t.y);
-  vec2 gm = bc_f_interval(i_add(vec2(o.x), i_mul(vec2(m), vec2(d.x))), i_add(vec2(o.y), i_mul(vec2(m), vec2(d.y))),
-                          i_add(vec2(o.z), i_mul(vec2(m), vec2(d.z))));
+  vec2 gm = bc_f_interval(i_add(vec2(o.x), i_mul_s(vec2(m), d.x)), i_add(vec2(o.y), i_mul_s(vec2(m), d.y)),
+                          i_add(vec2(o.z), i_mul_s(vec2(m), d.z)));
   if (iv_is_empty(gm)) return f;
   vec2 mvf = i_add(gm, i_mul(dg, i_sub(t, vec2(m))));
   f = vec2(max(f.x, mvf.x), min(f.y, mvf.y));

@@ -95,6 +95,12 @@ vec2 i_mul_pos(vec2 a, float c) { return vec2(dn(a.x * c), up(a.y * c)); }
 vec2 i_mul_neg(vec2 a, float c) { return vec2(dn(a.y * c), up(a.x * c)); }
 vec2 i_mul_pos(vec2 a, vec2 c) { return vec2(dn(min(a.x * c.x, a.x * c.y)), up(max(a.y * c.x, a.y * c.y))); }
 vec2 i_mul_neg(vec2 a, vec2 c) { return vec2(dn(min(a.y * c.x, a.y * c.y)), up(max(a.x * c.x, a.x * c.y))); }
+// A product with a float s of any sign (a point interval [s, s]): the same
+// bounds as i_mul(a, vec2(s)) from 2 products instead of 4.
+vec2 i_mul_s(vec2 a, float s) {
+  float p0 = iv_prod(a.x, s), p1 = iv_prod(a.y, s);
+  return vec2(dn(min(p0, p1)), up(max(p0, p1)));
+}
 
 //@section div needs mul
 // Vulkan bounds division by 2.5 ulp for |divisor| in [2^-126, 2^126]. Divisor
