@@ -96,13 +96,16 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   // Shading, in three pipelines (shaders/beam/shade.comp): every pixel, the
   // march, the interval search (confirmed by the mean-value form along the ray).
   const char* shade_names[3] = {"shade", "shade march", "shade search"};
-  for (int pass = 0; pass < 3; ++pass) {
+  // Pass 0 also for one sample per pixel (straight-line, twice as fast).
+  for (int pass = 0; pass < 4; ++pass) {
     ShaderOptions sso = so;
-    sso.defines.emplace_back("BC_SHADE_PASS", std::to_string(pass));
+    sso.defines.emplace_back("BC_SHADE_PASS", std::to_string(pass == 3 ? 0 : pass));
+    sso.defines.emplace_back("BC_SHADE_ONE_SAMPLE", pass == 3 ? "1" : "0");
     sso.defines.emplace_back("BC_RAY_MEAN_VALUE", pass == 2 ? "1" : "0");
     std::vector<Evaluator> evs = {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient};
     if (pass == 2) evs.push_back(Evaluator::IntervalGradient);
-    shade_[pass] = build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS}, shade_names[pass], sso);
+    (pass == 3 ? shade_one_sample_ : shade_[pass]) =
+        build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS}, shade_names[pass % 3], sso);
   }
   // Per grid, then per probed grid's cast queue.
   args_ = std::make_unique<vk::Buffer>(ctx, 2 * gpu::kMaxBeamLevels * sizeof(glm::uvec4),
@@ -172,7 +175,8 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     cast_mean_value_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     args_kernel_->bind({&counters, args_.get()});
     probe_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
-    for (auto& k : shade_) k->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});
+    for (vk::Kernel* k : {shade_[0].get(), shade_[1].get(), shade_[2].get(), shade_one_sample_.get()})
+      k->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});
     bound_params_ = &params;
     bound_pixels_ = &pixels;
     bound_counters_ = &counters;
@@ -249,7 +253,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   sp.grid.w = capacity;
   sp.work = glm::uvec4(work_map ? 1u : 0u, offsets[levels + 1], width, 0);
   sp.slots = glm::uvec4(0, gpu::kCounterQueue + gpu::kMarchSlot, 0, 0);
-  rec.dispatch(*shade_[0], {width, height, 1}, &sp, "shade");
+  rec.dispatch(spp == 1 ? *shade_one_sample_ : *shade_[0], {width, height, 1}, &sp, "shade");
   args_pass(gpu::kCounterQueue + gpu::kMarchSlot, gpu::kMarchSlot, 0, capacity, 0);
   sp.queue = glm::uvec4(0, capacity, capacity, tiles_x);
   sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kMarchSlot, gpu::kCounterQueue + gpu::kSearchSlot, 0, 0);

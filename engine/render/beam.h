@@ -85,6 +85,7 @@ class BeamScheduler {
   bool from_cache_ = true;
   std::unique_ptr<vk::Kernel> cast_, cast_mean_value_, args_kernel_, probe_;
   std::unique_ptr<vk::Kernel> shade_[3];  // every pixel, the march, the interval search
+  std::unique_ptr<vk::Kernel> shade_one_sample_;  // every pixel, at one sample per pixel
   std::unique_ptr<vk::Buffer> queue_, samples_, args_;
   // The work map: one cell per beam of each grid, one per sample for the
   // probe, then 2 per pixel for shading.

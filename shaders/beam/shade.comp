@@ -25,6 +25,12 @@
 //  1: the march queue (1D, indirect): the march along the centre ray; a
 //     pixel whose march finds no sign change goes on to the search queue;
 //  2: the search queue: the march again, then the interval search.
+// Pass 0 with one sample per pixel (BC_SHADE_ONE_SAMPLE, the host's choice
+// at 1 beam per pixel) is straight-line code without the loops over a
+// pixel's samples: measured at 512^2, the same frames bit for bit in half the
+// time (torus 14.0 -> 8.5 ms, Kummer 17.4 -> 8.1, blobs 12.9 -> 5.9): the
+// samples per side are a uniform lavapipe did not specialise on, and its
+// loops cost per iteration whatever they hold.
 layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
 layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
 // The camera's fields, read from a storage buffer copy (see FrameParams).
@@ -70,6 +76,29 @@ bool defer(uvec2 px) {
   return true;
 }
 
+#if BC_SHADE_PASS == 0 && BC_SHADE_ONE_SAMPLE
+void main() {
+  uvec2 px = gl_GlobalInvocationID.xy;
+  if (px.x >= fp.size.x || px.y >= fp.size.y) return;
+  vec2 piece = samples[px.y * fp.size.x + px.x];
+  // A cast piece (not a root the probe found) needs the march: defer.
+  if (piece.x >= 0.0 && piece.y >= 0.0 && defer(px)) return;
+  vec3 rgb = fp.background.xyz, nrm = vec3(0.0);
+  float hit = 0.0, z = uintBitsToFloat(0x7f800000u);
+  if (piece.x >= 0.0) {
+    vec3 o, d;
+    make_ray(vec2(px) + 0.5, o, d);
+    // The probe's root; a cast piece's middle only if its queue was full.
+    vec3 p = o + (piece.y < 0.0 ? piece.x : 0.5 * (piece.x + piece.y)) * d;
+    nrm = surface_normal(p, d);
+    rgb = shade(nrm, d);
+    hit = 1.0;
+    z = length(p - cam.eye.xyz);
+  }
+  pixels[px.y * fp.size.x + px.x] = Pixel(vec4(rgb, hit), vec4(z, nrm));
+  flush_work(px);
+}
+#else
 void main() {
   uvec2 px;
   if (BC_SHADE_PASS > 0) {
@@ -150,3 +179,4 @@ void main() {
   pixels[px.y * fp.size.x + px.x] = Pixel(vec4(rgb / ns, hits / ns), vec4(zmin, nmin));
   flush_work(px);
 }
+#endif
