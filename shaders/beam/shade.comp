@@ -25,12 +25,13 @@
 //  1: the march queue (1D, indirect): the march along the centre ray; a
 //     pixel whose march finds no sign change goes on to the search queue;
 //  2: the search queue: the march again, then the interval search.
-// Pass 0 with one sample per pixel (BC_SHADE_ONE_SAMPLE, the host's choice
-// at 1 beam per pixel) is straight-line code without the loops over a
-// pixel's samples: measured at 512^2, the same frames bit for bit in half the
-// time (torus 14.0 -> 8.5 ms, Kummer 17.4 -> 8.1, blobs 12.9 -> 5.9): the
-// samples per side are a uniform lavapipe did not specialise on, and its
-// loops cost per iteration whatever they hold.
+// With one sample per pixel (BC_SHADE_ONE_SAMPLE, the host's choice for
+// pass 0 at 1 beam per pixel) a pass has no loops over the pixel's samples:
+// measured at 512^2, the same frames bit for bit with pass 0 in half the
+// time or less (torus 14.0 -> 8.5 ms, Kummer 17.4 -> 8.1, blobs 12.9 -> 5.9):
+// the samples per side are a uniform lavapipe did not specialise on, and its
+// loops cost per iteration whatever they hold. (Passes 1 and 2, over a few
+// thousand pixels, gained nothing from it: the host builds them once.)
 layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
 layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
 // The camera's fields, read from a storage buffer copy (see FrameParams).
@@ -76,29 +77,72 @@ bool defer(uvec2 px) {
   return true;
 }
 
-#if BC_SHADE_PASS == 0 && BC_SHADE_ONE_SAMPLE
-void main() {
-  uvec2 px = gl_GlobalInvocationID.xy;
-  if (px.x >= fp.size.x || px.y >= fp.size.y) return;
-  vec2 piece = samples[px.y * fp.size.x + px.x];
-  // A cast piece (not a root the probe found) needs the march: defer.
-  if (piece.x >= 0.0 && piece.y >= 0.0 && defer(px)) return;
-  vec3 rgb = fp.background.xyz, nrm = vec3(0.0);
-  float hit = 0.0, z = uintBitsToFloat(0x7f800000u);
-  if (piece.x >= 0.0) {
-    vec3 o, d;
-    make_ray(vec2(px) + 0.5, o, d);
-    // The probe's root; a cast piece's middle only if its queue was full.
-    vec3 p = o + (piece.y < 0.0 ? piece.x : 0.5 * (piece.x + piece.y)) * d;
-    nrm = surface_normal(p, d);
-    rgb = shade(nrm, d);
-    hit = 1.0;
-    z = length(p - cam.eye.xyz);
+// What a pixel's samples add up to.
+struct Acc {
+  vec3 rgb;
+  float hits, zmin;
+  vec3 nmin;
+};
+
+// Adds the sample at `offset` in pixel px, whose piece is `piece`: the
+// background, or the shade at its depth on the sample's centre ray (the
+// probe's root; else, in passes 1 and 2, the march and the interval search
+// from the piece). False if pass 1 deferred the pixel to the search.
+bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
+  if (piece.x < 0.0) {
+    acc.rgb += fp.background.xyz;
+    return true;
   }
-  pixels[px.y * fp.size.x + px.x] = Pixel(vec4(rgb, hit), vec4(z, nrm));
-  flush_work(px);
-}
+  vec3 o, d;
+  make_ray(vec2(px) + offset, o, d);
+  // A root the probe already found; else look for it on the centre ray
+  // in the piece, then in a window past it.
+  float t = piece.y < 0.0 ? piece.x : -1.0;
+#if BC_SHADE_PASS > 0
+  float reach = piece.y + fp.beam.y * (piece.y - piece.x);
+  float t0, t1;
+  if (t < 0.0 && clip(o, d, t0, t1)) {
+    float a = max(piece.x, t0), c = min(reach, t1), step = piece.y - piece.x;
+    if (a <= c) {
+      float ta = a, fa = f_at(o, d, a);
+      while (t < 0.0) {
+        float tb = min(ta + step, c), fb = f_at(o, d, tb);
+        if (fa * fb <= 0.0) t = refine_sign_change(o, d, ta, tb, fa, fb);
+        if (tb >= c) break;
+        ta = tb;
+        fa = fb;
+      }
+#if BC_SHADE_PASS == 1
+      if (t < 0.0 && defer(px)) return false;  // no sign change: the interval search
 #else
+      if (t < 0.0) {
+        t = search(o, d, a, c);  // the interval search: the first root in the window, if any
+        // None: the piece may be a false one (interval overestimation
+        // near a singular point or in a fold) in front of the surface the
+        // centre ray does meet, so search on to the box's far side before
+        // settling for the piece's middle (which made 1% of Kummer's
+        // fully covered pixels 10-30% too near).
+        if (t < 0.0 && c < t1) t = search(o, d, c, t1);
+      }
+#endif
+    }
+  }
+#endif
+  // No root: the piece's middle (pass 0 meets a cast piece only if the
+  // march queue was full).
+  if (t < 0.0) t = 0.5 * (piece.x + piece.y);
+  vec3 p = o + t * d;
+  vec3 nrm = surface_normal(p, d);
+  acc.rgb += shade(nrm, d);
+  acc.hits += 1.0;
+  float z = length(p - cam.eye.xyz);
+  if (z < acc.zmin) {
+    acc.zmin = z;
+    acc.nmin = nrm;
+  }
+  return true;
+}
+
 void main() {
   uvec2 px;
   if (BC_SHADE_PASS > 0) {
@@ -110,9 +154,18 @@ void main() {
     px = gl_GlobalInvocationID.xy;
     if (px.x >= fp.size.x || px.y >= fp.size.y) return;
   }
-  uint s = fp.size.z;
+  Acc acc = Acc(vec3(0.0), 0.0, uintBitsToFloat(0x7f800000u), vec3(0.0));
+#if BC_SHADE_ONE_SAMPLE
+  vec2 piece = samples[px.y * fp.size.x + px.x];
 #if BC_SHADE_PASS == 0
   // A cast piece (not a root the probe found) needs the march: defer.
+  if (piece.x >= 0.0 && piece.y >= 0.0 && defer(px)) return;
+#endif
+  if (!add_sample(px, vec2(0.5), piece, acc)) return;
+  float ns = 1.0;
+#else
+  uint s = fp.size.z;
+#if BC_SHADE_PASS == 0
   bool cast_piece = false;
   for (uint k = 0u; k < s * s; ++k) {
     uvec2 sample_xy = px * s + uvec2(k % s, k / s);
@@ -121,62 +174,14 @@ void main() {
   }
   if (cast_piece && defer(px)) return;
 #endif
-  vec3 rgb = vec3(0.0);
-  float hits = 0.0, zmin = uintBitsToFloat(0x7f800000u);
-  vec3 nmin = vec3(0.0);
   for (uint j = 0u; j < s; ++j)
     for (uint i = 0u; i < s; ++i) {
       uvec2 sample_xy = px * s + uvec2(i, j);
       vec2 piece = samples[sample_xy.y * (fp.size.x * s) + sample_xy.x];
-      if (piece.x < 0.0) {
-        rgb += fp.background.xyz;
-        continue;
-      }
-      vec3 o, d;
-      make_ray(vec2(px) + (vec2(i, j) + 0.5) / float(s), o, d);
-      // A root the probe already found; else look for it on the centre ray
-      // in the piece, then in a window past it.
-      float t = piece.y < 0.0 ? piece.x : -1.0;
-#if BC_SHADE_PASS > 0
-      float reach = piece.y + fp.beam.y * (piece.y - piece.x);
-      float t0, t1;
-      if (t < 0.0 && clip(o, d, t0, t1)) {
-        float a = max(piece.x, t0), c = min(reach, t1), step = piece.y - piece.x;
-        if (a <= c) {
-          float ta = a, fa = f_at(o, d, a);
-          while (t < 0.0) {
-            float tb = min(ta + step, c), fb = f_at(o, d, tb);
-            if (fa * fb <= 0.0) t = refine_sign_change(o, d, ta, tb, fa, fb);
-            if (tb >= c) break;
-            ta = tb;
-            fa = fb;
-          }
-#if BC_SHADE_PASS == 1
-          if (t < 0.0 && defer(px)) return;  // no sign change: the interval search
-#else
-          if (t < 0.0) {
-            t = search(o, d, a, c);  // the interval search: the first root in the window, if any
-            // None: the piece may be a false one (interval overestimation
-            // near a singular point or in a fold) in front of the surface the
-            // centre ray does meet, so search on to the box's far side before
-            // settling for the piece's middle (which made 1% of Kummer's
-            // fully covered pixels 10-30% too near).
-            if (t < 0.0 && c < t1) t = search(o, d, c, t1);
-          }
-#endif
-        }
-      }
-#endif
-      if (t < 0.0) t = 0.5 * (piece.x + piece.y);
-      vec3 p = o + t * d;
-      vec3 nrm = surface_normal(p, d);
-      rgb += shade(nrm, d);
-      hits += 1.0;
-      float z = length(p - cam.eye.xyz);
-      if (z < zmin) { zmin = z; nmin = nrm; }
+      if (!add_sample(px, (vec2(i, j) + 0.5) / float(s), piece, acc)) return;
     }
   float ns = float(s * s);
-  pixels[px.y * fp.size.x + px.x] = Pixel(vec4(rgb / ns, hits / ns), vec4(zmin, nmin));
+#endif
+  pixels[px.y * fp.size.x + px.x] = Pixel(vec4(acc.rgb / ns, acc.hits / ns), vec4(acc.zmin, acc.nmin));
   flush_work(px);
 }
-#endif
