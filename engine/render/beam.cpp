@@ -96,16 +96,19 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   // Shading, in three pipelines (shaders/beam/shade.comp): every pixel, the
   // march, the interval search (confirmed by the mean-value form along the ray).
   const char* shade_names[3] = {"shade", "shade march", "shade search"};
-  // Pass 0 also for one sample per pixel (straight-line, twice as fast).
-  for (int pass = 0; pass < 4; ++pass) {
+  // Pass 0 is built per samples per pixel side (1 or 2: straight-line code,
+  // twice as fast as loops over the samples; see shade.comp), the others
+  // for any.
+  for (int k = 0; k < 4; ++k) {
+    const int pass = k < 2 ? 0 : k - 1, spp = k < 2 ? k + 1 : 0;
     ShaderOptions sso = so;
-    sso.defines.emplace_back("BC_SHADE_PASS", std::to_string(pass == 3 ? 0 : pass));
-    sso.defines.emplace_back("BC_SHADE_ONE_SAMPLE", pass == 3 ? "1" : "0");
+    sso.defines.emplace_back("BC_SHADE_PASS", std::to_string(pass));
+    sso.defines.emplace_back("BC_SHADE_SPP", std::to_string(spp));
     sso.defines.emplace_back("BC_RAY_MEAN_VALUE", pass == 2 ? "1" : "0");
     std::vector<Evaluator> evs = {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient};
     if (pass == 2) evs.push_back(Evaluator::IntervalGradient);
-    (pass == 3 ? shade_one_sample_ : shade_[pass]) =
-        build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS}, shade_names[pass % 3], sso);
+    (k < 2 ? shade_pixels_[k] : pass == 1 ? shade_march_ : shade_search_) =
+        build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS}, shade_names[pass], sso);
   }
   // Per grid, then per probed grid's cast queue.
   args_ = std::make_unique<vk::Buffer>(ctx, 2 * gpu::kMaxBeamLevels * sizeof(glm::uvec4),
@@ -175,7 +178,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     cast_mean_value_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     args_kernel_->bind({&counters, args_.get()});
     probe_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
-    for (vk::Kernel* k : {shade_[0].get(), shade_[1].get(), shade_[2].get(), shade_one_sample_.get()})
+    for (vk::Kernel* k : {shade_pixels_[0].get(), shade_pixels_[1].get(), shade_march_.get(), shade_search_.get()})
       k->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});
     bound_params_ = &params;
     bound_pixels_ = &pixels;
@@ -253,15 +256,15 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   sp.grid.w = capacity;
   sp.work = glm::uvec4(work_map ? 1u : 0u, offsets[levels + 1], width, 0);
   sp.slots = glm::uvec4(0, gpu::kCounterQueue + gpu::kMarchSlot, 0, 0);
-  rec.dispatch(spp == 1 ? *shade_one_sample_ : *shade_[0], {width, height, 1}, &sp, "shade");
+  rec.dispatch(*shade_pixels_[spp == 1 ? 0 : 1], {width, height, 1}, &sp, "shade");
   args_pass(gpu::kCounterQueue + gpu::kMarchSlot, gpu::kMarchSlot, 0, capacity, 0);
   sp.queue = glm::uvec4(0, capacity, capacity, tiles_x);
   sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kMarchSlot, gpu::kCounterQueue + gpu::kSearchSlot, 0, 0);
-  rec.dispatch_indirect(*shade_[1], *args_, gpu::kMarchSlot * sizeof(glm::uvec4), &sp, "shade march");
+  rec.dispatch_indirect(*shade_march_, *args_, gpu::kMarchSlot * sizeof(glm::uvec4), &sp, "shade march");
   args_pass(gpu::kCounterQueue + gpu::kSearchSlot, gpu::kSearchSlot, 0, capacity, 0);
   sp.queue = glm::uvec4(capacity, 0, 0, tiles_x);  // the last pass defers nothing
   sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kSearchSlot, 0, 0, 0);
-  rec.dispatch_indirect(*shade_[2], *args_, gpu::kSearchSlot * sizeof(glm::uvec4), &sp, "shade search");
+  rec.dispatch_indirect(*shade_search_, *args_, gpu::kSearchSlot * sizeof(glm::uvec4), &sp, "shade search");
 }
 
 std::vector<uint64_t> BeamScheduler::beams_per_level(const uint32_t* counters) const {

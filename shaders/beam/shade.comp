@@ -25,13 +25,14 @@
 //  1: the march queue (1D, indirect): the march along the centre ray; a
 //     pixel whose march finds no sign change goes on to the search queue;
 //  2: the search queue: the march again, then the interval search.
-// With one sample per pixel (BC_SHADE_ONE_SAMPLE, the host's choice for
-// pass 0 at 1 beam per pixel) a pass has no loops over the pixel's samples:
-// measured at 512^2, the same frames bit for bit with pass 0 in half the
-// time or less (torus 14.0 -> 8.5 ms, Kummer 17.4 -> 8.1, blobs 12.9 -> 5.9):
-// the samples per side are a uniform lavapipe did not specialise on, and its
-// loops cost per iteration whatever they hold. (Passes 1 and 2, over a few
-// thousand pixels, gained nothing from it: the host builds them once.)
+// Pass 0 is built for 1 or 2 samples per pixel side (BC_SHADE_SPP, the
+// host's choice per frame): straight-line code, without loops over the
+// pixel's samples. Measured at 512^2, the same frames bit for bit with pass
+// 0 in half the time or less: at 1 bpp torus 14.0 -> 8.5 ms, Kummer 17.4 ->
+// 8.1, blobs 12.9 -> 5.9; at 4 bpp Kummer 27.6 -> 14.5, torus 37.8 -> 26.7.
+// The samples per side are a uniform lavapipe did not specialise on, and
+// its loops cost per iteration whatever they hold. (Passes 1 and 2, over a
+// few thousand pixels, gained nothing at 1 bpp: BC_SHADE_SPP 0, loops.)
 layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
 layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
 // The camera's fields, read from a storage buffer copy (see FrameParams).
@@ -76,6 +77,10 @@ bool defer(uvec2 px) {
   flush_work(px);
   return true;
 }
+
+// A piece the last grid cast (x, y >= 0), not a root the probe found (y < 0)
+// nor the background (x < 0).
+bool is_cast_piece(vec2 piece) { return piece.x >= 0.0 && piece.y >= 0.0; }
 
 // What a pixel's samples add up to.
 struct Acc {
@@ -155,22 +160,32 @@ void main() {
     if (px.x >= fp.size.x || px.y >= fp.size.y) return;
   }
   Acc acc = Acc(vec3(0.0), 0.0, uintBitsToFloat(0x7f800000u), vec3(0.0));
-#if BC_SHADE_ONE_SAMPLE
+#if BC_SHADE_SPP == 1
   vec2 piece = samples[px.y * fp.size.x + px.x];
 #if BC_SHADE_PASS == 0
   // A cast piece (not a root the probe found) needs the march: defer.
-  if (piece.x >= 0.0 && piece.y >= 0.0 && defer(px)) return;
+  if (is_cast_piece(piece) && defer(px)) return;
 #endif
   if (!add_sample(px, vec2(0.5), piece, acc)) return;
   float ns = 1.0;
+#elif BC_SHADE_SPP == 2
+  // The four samples in the order of the loops below (row by row).
+  uint row = 2u * fp.size.x, k = 2u * px.y * row + 2u * px.x;
+  vec2 p00 = samples[k], p10 = samples[k + 1u], p01 = samples[k + row], p11 = samples[k + row + 1u];
+#if BC_SHADE_PASS == 0
+  if ((is_cast_piece(p00) || is_cast_piece(p10) || is_cast_piece(p01) || is_cast_piece(p11)) && defer(px)) return;
+#endif
+  if (!add_sample(px, vec2(0.25, 0.25), p00, acc) || !add_sample(px, vec2(0.75, 0.25), p10, acc) ||
+      !add_sample(px, vec2(0.25, 0.75), p01, acc) || !add_sample(px, vec2(0.75, 0.75), p11, acc))
+    return;
+  float ns = 4.0;
 #else
   uint s = fp.size.z;
 #if BC_SHADE_PASS == 0
   bool cast_piece = false;
   for (uint k = 0u; k < s * s; ++k) {
     uvec2 sample_xy = px * s + uvec2(k % s, k / s);
-    vec2 piece = samples[sample_xy.y * (fp.size.x * s) + sample_xy.x];
-    cast_piece = cast_piece || (piece.x >= 0.0 && piece.y >= 0.0);
+    cast_piece = cast_piece || is_cast_piece(samples[sample_xy.y * (fp.size.x * s) + sample_xy.x]);
   }
   if (cast_piece && defer(px)) return;
 #endif
