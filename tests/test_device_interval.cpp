@@ -117,6 +117,17 @@ float inside(std::mt19937& rng, float lo, float hi) {
   return std::fmin(std::fmax(p, lo), hi);
 }
 
+// Calls f(i, p) for kPointsPerBox random points p inside each box i.
+template <class F>
+void for_points_inside(std::mt19937& rng, const std::vector<Box>& boxes, F f) {
+  for (int i = 0; i < static_cast<int>(boxes.size()); ++i)
+    for (int k = 0; k < kPointsPerBox; ++k) {
+      float p[3];
+      for (int a = 0; a < 3; ++a) p[a] = inside(rng, boxes[i].lo[a], boxes[i].hi[a]);
+      f(i, p);
+    }
+}
+
 // (case, exact widening, mean-value form)
 class DeviceSoundness : public ::testing::TestWithParam<std::tuple<int, bool, bool>> {};
 
@@ -134,27 +145,23 @@ TEST_P(DeviceSoundness, ExactValueLiesInTheDeviceInterval) {
 
   long pairs = 0, violations = 0, defined = 0;
   std::string first;
-  for (int i = 0; i < kBoxes; ++i) {
+  for_points_inside(rng, boxes, [&](int i, const float* p) {
     const Box& b = boxes[i];
-    for (int k = 0; k < kPointsPerBox; ++k) {
-      float p[3];
-      for (int a = 0; a < 3; ++a) p[a] = inside(rng, b.lo[a], b.hi[a]);
-      ++pairs;
-      Interval ref = eval_interval(e, Interval::point(p[0]), Interval::point(p[1]), Interval::point(p[2]));
-      if (ref.is_empty()) continue;  // F undefined at p: nothing to enclose
-      ++defined;
-      double lo = got[i].x, hi = got[i].y;
-      if (lo <= ref.lo && ref.hi <= hi) continue;
-      if (++violations == 1) {
-        char buf[512];
-        std::snprintf(buf, sizeof buf,
-                      "box [%.9g,%.9g]x[%.9g,%.9g]x[%.9g,%.9g] point (%.9g,%.9g,%.9g): exact in [%.17g, %.17g], "
-                      "device [%.9g, %.9g]",
-                      b.lo.x, b.hi.x, b.lo.y, b.hi.y, b.lo.z, b.hi.z, p[0], p[1], p[2], ref.lo, ref.hi, lo, hi);
-        first = buf;
-      }
+    ++pairs;
+    Interval ref = eval_interval(e, Interval::point(p[0]), Interval::point(p[1]), Interval::point(p[2]));
+    if (ref.is_empty()) return;  // F undefined at p: nothing to enclose
+    ++defined;
+    double lo = got[i].x, hi = got[i].y;
+    if (lo <= ref.lo && ref.hi <= hi) return;
+    if (++violations == 1) {
+      char buf[512];
+      std::snprintf(buf, sizeof buf,
+                    "box [%.9g,%.9g]x[%.9g,%.9g]x[%.9g,%.9g] point (%.9g,%.9g,%.9g): exact in [%.17g, %.17g], "
+                    "device [%.9g, %.9g]",
+                    b.lo.x, b.hi.x, b.lo.y, b.hi.y, b.lo.z, b.hi.z, p[0], p[1], p[2], ref.lo, ref.hi, lo, hi);
+      first = buf;
     }
-  }
+  });
   RecordProperty("pairs", static_cast<int>(pairs));
   EXPECT_EQ(violations, 0) << c.name << " (" << c.formula << ", widen " << (exact ? "exact" : "fast")
                            << (mean_value ? ", mean-value form" : "")
@@ -193,29 +200,25 @@ TEST_P(DeviceGradientSoundness, DerivativesLieInTheDeviceEnclosures) {
 
   long checked = 0, violations = 0;
   std::string first;
-  for (int i = 0; i < kBoxes; ++i) {
+  for_points_inside(rng, boxes, [&](int i, const float* p) {
     const Box& b = boxes[i];
-    for (int k = 0; k < kPointsPerBox; ++k) {
-      float p[3];
-      for (int a = 0; a < 3; ++a) p[a] = inside(rng, b.lo[a], b.hi[a]);
-      Gradient g = eval_gradient(e, p[0], p[1], p[2]);
-      const double d[3] = {g.dx, g.dy, g.dz};
-      if (!std::isfinite(g.v) || !std::isfinite(d[0]) || !std::isfinite(d[1]) || !std::isfinite(d[2])) continue;
-      for (int a = 0; a < 3; ++a) {
-        ++checked;
-        double lo = got[i][1 + a].x, hi = got[i][1 + a].y, slack = 1e-9 * std::fabs(d[a]) + 1e-10;
-        if (lo - slack <= d[a] && d[a] <= hi + slack) continue;
-        if (++violations == 1) {
-          char buf[512];
-          std::snprintf(buf, sizeof buf,
-                        "box [%.9g,%.9g]x[%.9g,%.9g]x[%.9g,%.9g] point (%.9g,%.9g,%.9g): dF/d%c = %.17g, device "
-                        "[%.9g, %.9g]",
-                        b.lo.x, b.hi.x, b.lo.y, b.hi.y, b.lo.z, b.hi.z, p[0], p[1], p[2], "xyz"[a], d[a], lo, hi);
-          first = buf;
-        }
+    Gradient g = eval_gradient(e, p[0], p[1], p[2]);
+    const double d[3] = {g.dx, g.dy, g.dz};
+    if (!std::isfinite(g.v) || !std::isfinite(d[0]) || !std::isfinite(d[1]) || !std::isfinite(d[2])) return;
+    for (int a = 0; a < 3; ++a) {
+      ++checked;
+      double lo = got[i][1 + a].x, hi = got[i][1 + a].y, slack = 1e-9 * std::fabs(d[a]) + 1e-10;
+      if (lo - slack <= d[a] && d[a] <= hi + slack) continue;
+      if (++violations == 1) {
+        char buf[512];
+        std::snprintf(buf, sizeof buf,
+                      "box [%.9g,%.9g]x[%.9g,%.9g]x[%.9g,%.9g] point (%.9g,%.9g,%.9g): dF/d%c = %.17g, device "
+                      "[%.9g, %.9g]",
+                      b.lo.x, b.hi.x, b.lo.y, b.hi.y, b.lo.z, b.hi.z, p[0], p[1], p[2], "xyz"[a], d[a], lo, hi);
+        first = buf;
       }
     }
-  }
+  });
   EXPECT_EQ(violations, 0) << c.name << " (" << c.formula << ", widen " << (exact ? "exact" : "fast")
                            << "): " << violations << " of " << checked << " derivatives; first: " << first;
   EXPECT_GT(checked, 3L * kBoxes * kPointsPerBox / 4) << "too few points with a finite gradient in " << c.name;
