@@ -28,7 +28,7 @@
 // Pass 0 is built for 1 or 2 samples per pixel side (BC_SHADE_SPP, the
 // host's choice per frame): straight-line code, without loops over the
 // pixel's samples. Measured at 512^2, the same frames bit for bit with pass
-// 0 in half the time or less: at 1 bpp torus 14.0 -> 8.5 ms, Kummer 17.4 ->
+// 0 in 46-71% of the time: at 1 bpp torus 14.0 -> 8.5 ms, Kummer 17.4 ->
 // 8.1, blobs 12.9 -> 5.9; at 4 bpp Kummer 27.6 -> 14.5, torus 37.8 -> 26.7.
 // The samples per side are a uniform lavapipe did not specialise on, and
 // its loops cost per iteration whatever they hold. (Passes 1 and 2, over a
