@@ -97,7 +97,7 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   // march, the interval search (confirmed by the mean-value form along the ray).
   const char* shade_names[3] = {"shade", "shade march", "shade search"};
   // Pass 0 is built per samples per pixel side (1 or 2: straight-line code,
-  // twice as fast as loops over the samples; see shade.comp), the others
+  // 1.4-2.2x as fast as loops over the samples; see shade.comp), the others
   // for any.
   for (int k = 0; k < 4; ++k) {
     const int pass = k < 2 ? 0 : k - 1, spp = k < 2 ? k + 1 : 0;
