@@ -44,7 +44,6 @@ layout(push_constant) uniform P { BeamPass bp; };
 
 #include "common/beam_samples.glsl"
 
-
 uint g_interval_evals = 0u, g_mean_value_evals = 0u;
 // The camera, read from its storage buffer once per invocation (main): the
 // mean-value form needs it at every step of the search, and on lavapipe a

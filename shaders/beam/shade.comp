@@ -180,15 +180,10 @@ void main() {
     return;
   float ns = 4.0;
 #else
-  uint s = fp.size.z;
 #if BC_SHADE_PASS == 0
-  bool cast_piece = false;
-  for (uint k = 0u; k < s * s; ++k) {
-    uvec2 sample_xy = px * s + uvec2(k % s, k / s);
-    cast_piece = cast_piece || is_cast_piece(samples[sample_xy.y * (fp.size.x * s) + sample_xy.x]);
-  }
-  if (cast_piece && defer(px)) return;
+#error "pass 0 is built for 1 or 2 samples per pixel side (BC_SHADE_SPP)"
 #endif
+  uint s = fp.size.z;
   for (uint j = 0u; j < s; ++j)
     for (uint i = 0u; i < s; ++i) {
       uvec2 sample_xy = px * s + uvec2(i, j);
