@@ -5,7 +5,7 @@
 set -euo pipefail
 PKGS=(cmake ninja-build g++ pkg-config
       mesa-vulkan-drivers libvulkan-dev vulkan-validationlayers vulkan-tools
-      glslang-dev spirv-tools libglm-dev libglfw3-dev libopenimageio-dev
+      glslang-dev glslang-tools spirv-tools libglm-dev libglfw3-dev libopenimageio-dev
       libtomlplusplus-dev libgtest-dev libimgui-dev xvfb xauth python3-matplotlib)
 missing=()
 for p in "${PKGS[@]}"; do
