@@ -45,10 +45,12 @@ layout(push_constant) uniform P { BeamPass bp; };
 #include "common/beam_samples.glsl"
 
 uint g_interval_evals = 0u, g_mean_value_evals = 0u;
-// The camera, read from its storage buffer once per invocation (main): the
-// mean-value form needs it at every step of the search, and on lavapipe a
-// storage-buffer read in the loop cost 4x the 1-pixel grid's time.
+// The camera, read from its storage buffer once per invocation, at the top
+// of main: the mean-value form needs it at every step of the search, and on
+// lavapipe a storage-buffer read in the loop cost 4x the 1-pixel grid's time
+// (lane by lane: see load_camera in shaders/common/ray_common.glsl).
 vec3 g_eye, g_forward, g_right, g_up;
+vec2 g_depths;  // smallest and largest view depth of the scene box's corners
 
 // A beam's world points are A + w B with A, B interval vectors fixed per beam:
 // perspective A = E, B = f + sx*k*a*r + sy*k*u; orthographic A = E +
@@ -168,8 +170,8 @@ Beam start_beam(uint i) {
   // Its width at depth w: w * slope (perspective) or slope (orthographic).
   b.slope = max((b.SX.y - b.SX.x) * fp.forward.w * fp.right.w, (b.SY.y - b.SY.x) * fp.forward.w);
   b.br = beam_rays(b.SX, b.SY);
-  float w0 = max(w_start, cam.tol.z);
-  b.w1 = cam.tol.w;
+  float w0 = max(w_start, g_depths.x);
+  b.w1 = g_depths.y;
   // First segment: the whole range on the first grid; for a child, its
   // parent's piece (twice the child's precision-limit extent at w0).
   b.seg_len = bp.level.z == 1u ? b.w1 - w0 : 2.0 * fp.beam.x * (fp.eye.w != 0.0 ? b.slope : b.slope * max(w0, 0.0));
@@ -257,6 +259,7 @@ void main() {
   g_forward = cam.forward.xyz;
   g_right = cam.right.xyz;
   g_up = cam.up.xyz;
+  g_depths = cam.tol.zw;
   uint count = bp.level.z == 1u ? bp.grid.x : min(counters[bp.slots.x], bp.grid.w);
   uint lanes = gl_NumWorkGroups.x * gl_WorkGroupSize.x;
   for (uint i = gl_GlobalInvocationID.x; i < count; i += lanes) {

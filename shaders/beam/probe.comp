@@ -66,6 +66,7 @@ bool probe_ray(uvec2 cell, float w0, float steps, out vec3 o, out vec3 d, out ve
 }
 
 void main() {
+  load_camera();
   // Invocation j: sample j % side^2 (row-major) of queued beam j / side^2; a
   // workgroup holds whole beams (side^2 divides kLocalSize1D).
   uint side = bp.level.y, per_beam = side * side, j = gl_GlobalInvocationID.x;
@@ -77,7 +78,7 @@ void main() {
   uvec2 q = valid ? queue[bp.queue.x + j / per_beam] : uvec2(0u);
   uvec2 cell = uvec2(q.x & 0xffffu, q.x >> 16) * side + uvec2(sub % side, sub / side);
   bool inside = valid && cell.x < bp.grid.y && cell.y < bp.grid.z;  // past the image's edge: nothing to do
-  float w0 = max(uintBitsToFloat(q.y), cam.tol.z);
+  float w0 = max(uintBitsToFloat(q.y), g_depths.x);
   vec3 o, d;
   vec4 br;
   bool found = inside && probe_ray(cell, w0, 2.0 * float(side) + fp.beam.w, o, d, br);
@@ -106,5 +107,5 @@ void main() {
     return;
   }
   atomicAdd(counters[kCounterOverflow], 1u);
-  write_samples(origin, side, vec2(w0, cam.tol.w));
+  write_samples(origin, side, vec2(w0, g_depths.y));
 }

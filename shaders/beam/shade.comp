@@ -140,7 +140,7 @@ bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
   vec3 nrm = surface_normal(p, d);
   acc.rgb += shade(nrm, d);
   acc.hits += 1.0;
-  float z = length(p - cam.eye.xyz);
+  float z = length(p - g_eye);
   if (z < acc.zmin) {
     acc.zmin = z;
     acc.nmin = nrm;
@@ -149,6 +149,7 @@ bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
 }
 
 void main() {
+  load_camera();
   uvec2 px;
   if (BC_SHADE_PASS > 0) {
     uint q = gl_WorkGroupID.x * (kLocalSide2D * kLocalSide2D) + gl_LocalInvocationIndex;

@@ -6,16 +6,32 @@
 
 uint g_interval_evals = 0u, g_point_evals = 0u, g_undecided = 0u, g_singular = 0u;
 
+// The camera (cam's eye, forward, right, up and tol.zw), which every pass's
+// main() reads first, before any branch. lavapipe loads a storage buffer
+// once per subgroup only where every lane runs the load; inside a branch or
+// a loop it loads lane by lane. Measured at 512^2: shading's per-pixel pass
+// 12.9 -> 6.4 ms on the torus (make_ray read cam), the 2-px probe
+// 16.8 -> 11.4 ms (one read of cam.tol after its barrier).
+vec3 g_eye, g_forward, g_right, g_up;
+vec2 g_depths;  // smallest and largest view depth of the scene box's corners
+void load_camera() {
+  g_eye = cam.eye.xyz;
+  g_forward = cam.forward.xyz;
+  g_right = cam.right.xyz;
+  g_up = cam.up.xyz;
+  g_depths = cam.tol.zw;
+}
+
 void make_ray(vec2 pix, out vec3 o, out vec3 d) {
   float sx = 2.0 * pix.x / float(fp.size.x) - 1.0;
   float sy = 1.0 - 2.0 * pix.y / float(fp.size.y);
   float a = fp.right.w, k = fp.forward.w;
   if (fp.eye.w == 0.0) {
-    o = cam.eye.xyz;
-    d = cam.forward.xyz + sx * k * a * cam.right.xyz + sy * k * cam.up.xyz;
+    o = g_eye;
+    d = g_forward + sx * k * a * g_right + sy * k * g_up;
   } else {
-    o = cam.eye.xyz + sx * k * a * cam.right.xyz + sy * k * cam.up.xyz;
-    d = cam.forward.xyz;
+    o = g_eye + sx * k * a * g_right + sy * k * g_up;
+    d = g_forward;
   }
 }
 

@@ -14,6 +14,7 @@ layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
 #include "common/ray_search.glsl"
 
 void main() {
+  load_camera();
   uvec2 px = gl_GlobalInvocationID.xy;
   if (px.x >= fp.size.x || px.y >= fp.size.y) return;
   uint s = fp.size.z;
@@ -35,7 +36,7 @@ void main() {
       vec3 nrm = surface_normal(p, d);
       rgb += shade(nrm, d);
       hits += 1.0;
-      float z = length(p - cam.eye.xyz);
+      float z = length(p - g_eye);
       if (z < zmin) { zmin = z; nmin = nrm; }
     }
   float ns = float(s * s);

@@ -76,6 +76,7 @@ float sample_search(vec3 o, vec3 d, float t0, float t1) {
 }
 
 void main() {
+  load_camera();
   uvec2 px = gl_GlobalInvocationID.xy;
   if (px.x >= fp.size.x || px.y >= fp.size.y) return;
   uint s = fp.size.z;
@@ -97,7 +98,7 @@ void main() {
       vec3 nrm = surface_normal(p, d);
       rgb += shade(nrm, d);
       hits += 1.0;
-      float z = length(p - cam.eye.xyz);
+      float z = length(p - g_eye);
       if (z < zmin) { zmin = z; nmin = nrm; }
     }
   float ns = float(s * s);
