@@ -14,11 +14,12 @@
 // is at most `precision` times the beam's width at that depth, since
 // bisecting further in depth no longer tightens the world box. The first
 // small piece that passes is the beam's approximation of the surface.
-// A piece the natural interval extension keeps is confirmed, on beams up to
-// fp.beam.z samples wide (their own pipeline, BC_CAST_MEAN_VALUE: the
-// inlined interval-gradient code slows every iteration of the search, so
-// wider beams run a pipeline without it), with the mean-value form (see mean_value_in_beam), whose excess shrinks with the
-// square of the box: without it a one-pixel beam's piece can pass 20-30
+// On beams up to BeamOptions::mean_value_max_side samples wide (their own
+// pipeline, BC_CAST_MEAN_VALUE: the inlined interval-gradient code slows
+// every iteration of the search, so the host casts wider beams with a
+// pipeline without it), a piece the natural extension keeps must also pass
+// the mean-value form (see mean_value_in_beam), whose excess shrinks with
+// the square of the box: without it a one-pixel beam's piece can pass 20-30
 // piece lengths in front of the surface, fattening silhouettes and leaving
 // the depth to a long search.
 // A beam that found a piece pushes its four 2x2 children into the next
@@ -115,26 +116,31 @@ bool piece_may_hold_surface(vec2 SX, vec2 SY, vec2 W, BeamRays br) {
   Z = vec2(max(Z.x, fp.box_lo.z), min(Z.y, fp.box_hi.z));
   if (X.x > X.y || Y.x > Y.y || Z.x > Z.y) return false;
   g_interval_evals++;
-  vec2 range = bc_f_interval(X, Y, Z);
-  if (iv_is_empty(range) || !iv_has_zero(range)) return false;
-  // Confirm with the mean-value form in the beam's coordinates. It bounds G
-  // over the whole piece, so its gradient bound is taken over the whole
-  // piece's box, not the clipped one: a piece that excludes 0 everywhere
-  // excludes it inside the scene box too. (Taking the natural answer on
-  // pieces that cross the box's faces fattened silhouettes near them by
-  // several pixels, e.g. above the torus's rim, 0.1 below its box's top.)
-  // (Each evaluator call is inlined by the compiler: one call site each keeps
-  // lavapipe's pipeline compile short.)
 #if BC_CAST_MEAN_VALUE
-  if (float(bp.level.y) > fp.beam.z) return true;
+  // The natural extension over the whole piece's box is the interval
+  // gradient's value part, then the mean-value form in the beam's
+  // coordinates confirms. The form bounds G over the whole piece, so its
+  // gradient bound is taken over the whole piece's box, not the clipped one:
+  // a piece that excludes 0 everywhere excludes it inside the scene box too.
+  // (Taking the natural answer on pieces that cross the box's faces fattened
+  // silhouettes near them by several pixels, e.g. above the torus's rim, 0.1
+  // below its box's top.) lavapipe runs both sides of a branch whatever the
+  // lanes take (a mean-value form compiled in but never taken made the casts
+  // 3-4x slower), so a separate natural evaluation on the clipped box first
+  // saved nothing and cost one evaluation per node: without it the casts of
+  // the 4-, 2- and 1-px grids take ~10% less time (Kummer, Barth at 512^2,
+  // the same frames bit for bit). (Each evaluator call is inlined: one call
+  // site each keeps lavapipe's pipeline compile short.)
   g_mean_value_evals++;
   IG g = bc_f_interval_gradient(X0, Y0, Z0);
-  if (bc_empty) return true;  // partly outside F's domain: the natural extension decides
-  range = mean_value_in_beam(SX, SY, W, br, g);
-  return !iv_is_empty(range) && iv_has_zero(range);
+  // bc_empty: F is undefined on the whole box (some node's argument lies
+  // wholly outside its domain), so on the clipped box too.
+  if (bc_empty || iv_is_empty(g.v) || !iv_has_zero(g.v)) return false;
+  vec2 range = mean_value_in_beam(SX, SY, W, br, g);
 #else
-  return true;
+  vec2 range = bc_f_interval(X, Y, Z);
 #endif
+  return !iv_is_empty(range) && iv_has_zero(range);
 }
 
 // One beam: its cell, rectangle, rays and width, and the state of its
