@@ -109,25 +109,32 @@ bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
   if (t < 0.0 && clip(o, d, t0, t1)) {
     float a = max(piece.x, t0), c = min(reach, t1), step = piece.y - piece.x;
     if (a <= c) {
-      float ta = a, fa = f_at(o, d, a);
-      while (t < 0.0) {
-        float tb = min(ta + step, c), fb = f_at(o, d, tb);
-        if (fa * fb <= 0.0) t = refine_sign_change(o, d, ta, tb, fa, fb);
-        if (tb >= c) break;
+      // The first step with a sign change, refined after the march (inside
+      // it, lavapipe would run the refinement's code at every step).
+      float ta = a, fa = f_at(o, d, a), tb = a, fb = fa;
+      bool change = false;
+      for (;;) {
+        tb = min(ta + step, c);
+        fb = f_at(o, d, tb);
+        change = fa * fb <= 0.0;
+        if (change || tb >= c) break;
         ta = tb;
         fa = fb;
       }
+      if (change) t = refine_sign_change(o, d, ta, tb, fa, fb);
 #if BC_SHADE_PASS == 1
       if (t < 0.0 && defer(px)) return false;  // no sign change: the interval search
 #else
-      if (t < 0.0) {
-        t = search(o, d, a, c);  // the interval search: the first root in the window, if any
-        // None: the piece may be a false one (interval overestimation
-        // near a singular point or in a fold) in front of the surface the
-        // centre ray does meet, so search on to the box's far side before
-        // settling for the piece's middle (which made 1% of Kummer's
-        // fully covered pixels 10-30% too near).
-        if (t < 0.0 && c < t1) t = search(o, d, c, t1);
+      // The interval search: the first root in the window, if any. None:
+      // the piece may be a false one (interval overestimation near a
+      // singular point or in a fold) in front of the surface the centre ray
+      // does meet, so search on to the box's far side before settling for
+      // the piece's middle (which made 1% of Kummer's fully covered pixels
+      // 10-30% too near). One call site in a loop: each call inlines the
+      // whole search, and the second runs only where a lane needs it.
+      for (int k = 0; k < 2 && t < 0.0; ++k) {
+        if (k == 1 && !(c < t1)) break;
+        t = search(o, d, k == 0 ? a : c, k == 0 ? c : t1);
       }
 #endif
     }

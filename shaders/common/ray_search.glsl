@@ -27,24 +27,26 @@ vec2 f_on_segment(vec3 o, vec3 d, vec2 t) {
   vec2 Y = i_add(vec2(o.y), i_mul_s(t, d.y));
   vec2 Z = i_add(vec2(o.z), i_mul_s(t, d.z));
   g_interval_evals++;
-  vec2 f = bc_f_interval(X, Y, Z);
 #if BC_RAY_MEAN_VALUE
-  // Confirm with the mean-value form along the ray, G(t) = F(o + t d):
-  // G(T) is inside G(m) + (grad F(B) . d)(T - m). Its excess shrinks with the
-  // square of the segment, so leaves in front of the surface are rejected
-  // instead of piling up as candidates.
-  if (iv_is_empty(f) || !iv_has_zero(f)) return f;
+  // The natural extension is the interval gradient's value part (a separate
+  // natural evaluation first saves nothing on lavapipe, which runs both
+  // sides of a branch: see cast.comp). Confirm with the mean-value form
+  // along the ray, G(t) = F(o + t d): G(T) is inside G(m) + (grad F(B) .
+  // d)(T - m). Its excess shrinks with the square of the segment, so leaves
+  // in front of the surface are rejected instead of piling up as candidates.
   IG g = bc_f_interval_gradient(X, Y, Z);
-  if (bc_empty) return f;
+  vec2 f = bc_empty ? IV_EMPTY : g.v;  // bc_empty: F undefined on the whole box
+  if (iv_is_empty(f) || !iv_has_zero(f)) return f;
   vec2 dg = i_add(i_add(i_mul_s(g.x, d.x), i_mul_s(g.y, d.y)), i_mul_s(g.z, d.z));
   float m = 0.5 * (t.x + t.y);
   vec2 gm = bc_f_interval(i_add(vec2(o.x), i_mul_s(vec2(m), d.x)), i_add(vec2(o.y), i_mul_s(vec2(m), d.y)),
                           i_add(vec2(o.z), i_mul_s(vec2(m), d.z)));
   if (iv_is_empty(gm)) return f;
   vec2 mvf = i_add(gm, i_mul(dg, i_sub(t, vec2(m))));
-  f = vec2(max(f.x, mvf.x), min(f.y, mvf.y));
+  return vec2(max(f.x, mvf.x), min(f.y, mvf.y));
+#else
+  return bc_f_interval(X, Y, Z);
 #endif
-  return f;
 }
 
 // First t in [t0, t1] where the surface is (or may be), or -1. A segment
@@ -56,13 +58,22 @@ float search(vec3 o, vec3 d, float t0, float t1) {
   uint budget = uint(fp.tol.y);
   float candidate = -1.0;  // first leaf that kept 0 without a sign change
   float last_t = 0.0, last_f = 0.0;  // end of the last candidate leaf, F there
+  // The search ends with a bracket of a sign change to refine (after the
+  // loop: inside it, lavapipe ran both refinements' code at every node) or
+  // with `found` (a candidate, or -1). Measured with shading's search pass
+  // and march (512^2, the same frames): Kummer 6.6 -> 5.6 and 1.1 -> 0.8 ms,
+  // Barth 7.6 -> 6.6 and 1.1 -> 0.9 ms.
+  vec4 bracket = vec4(0.0);  // (ta, tb, F(ta), F(tb))
+  bool refine = false;
+  float found = -1.0;
   for (uint iter = 0u;; ++iter) {
     uint level = uint(findMSB(n));
     float w = span * exp2(-float(level));
     float ta = t0 + float(n - (1u << level)) * w, tb = ta + w;
     if (iter >= budget) {  // out of budget: undecided, conservatively a hit
       g_undecided++;
-      return candidate >= 0.0 ? candidate : ta;
+      found = candidate >= 0.0 ? candidate : ta;
+      break;
     }
     vec2 f = f_on_segment(o, d, vec2(ta, tb));
     if (!iv_is_empty(f) && iv_has_zero(f)) {
@@ -70,18 +81,33 @@ float search(vec3 o, vec3 d, float t0, float t1) {
         n = 2u * n;  // descend, nearer half first
         continue;
       }
-      if (candidate >= 0.0 && ta > last_t + kCandidateWindow * w) return candidate;
-      // Leaf: a root where F changes sign, refined by bisection. The sign is
-      // also compared with the last candidate's end, in case rounding hid the
-      // change inside that leaf.
+      if (candidate >= 0.0 && ta > last_t + kCandidateWindow * w) {
+        found = candidate;
+        break;
+      }
+      // Leaf: a root where F changes sign. The sign is also compared with
+      // the last candidate's end, in case rounding hid the change inside
+      // that leaf.
       float fa = f_at(o, d, ta), fb = f_at(o, d, tb);
-      if (candidate >= 0.0 && last_f * fa <= 0.0) return refine_sign_change(o, d, last_t, ta, last_f, fa);
-      if (fa * fb <= 0.0) return refine_sign_change(o, d, ta, tb, fa, fb);
+      refine = candidate >= 0.0 && last_f * fa <= 0.0;
+      if (refine) {
+        bracket = vec4(last_t, ta, last_f, fa);
+        break;
+      }
+      refine = fa * fb <= 0.0;
+      if (refine) {
+        bracket = vec4(ta, tb, fa, fb);
+        break;
+      }
       if (candidate < 0.0) candidate = 0.5 * (ta + tb);
       last_t = tb;
       last_f = fb;
     }
     n = (n >> uint(findLSB(~n))) + 1u;  // strip trailing 1-bits, add one
-    if (n == 1u) return candidate;      // carried past the root: searched it all
+    if (n == 1u) {  // carried past the root: searched it all
+      found = candidate;
+      break;
+    }
   }
+  return refine ? refine_sign_change(o, d, bracket.x, bracket.y, bracket.z, bracket.w) : found;
 }
