@@ -52,6 +52,7 @@ uint g_interval_evals = 0u, g_mean_value_evals = 0u;
 // (lane by lane: see load_camera in shaders/common/ray_common.glsl).
 vec3 g_eye, g_forward, g_right, g_up;
 vec2 g_depths;  // smallest and largest view depth of the scene box's corners
+vec3 g_lat0, g_lat1;  // k*a*r and k*u (the lateral steps of a ray per unit sx, sy), in float
 
 // A beam's world points are A + w B with A, B interval vectors fixed per beam:
 // perspective A = E, B = f + sx*k*a*r + sy*k*u; orthographic A = E +
@@ -61,9 +62,7 @@ struct BeamRays {
   vec2 ax, ay, az, bx, by, bz;
 };
 BeamRays beam_rays(vec2 SX, vec2 SY) {
-  float ka = fp.forward.w * fp.right.w, k = fp.forward.w;
-  vec3 e = g_eye, f = g_forward, r = g_right, u = g_up;
-  vec3 lat0 = vec3(ka * r.x, ka * r.y, ka * r.z), lat1 = vec3(k * u.x, k * u.y, k * u.z);
+  vec3 e = g_eye, f = g_forward, lat0 = g_lat0, lat1 = g_lat1;
   vec2 ox = i_add(i_mul_s(SX, lat0.x), i_mul_s(SY, lat1.x));
   vec2 oy = i_add(i_mul_s(SX, lat0.y), i_mul_s(SY, lat1.y));
   vec2 oz = i_add(i_mul_s(SX, lat0.z), i_mul_s(SY, lat1.z));
@@ -84,34 +83,47 @@ vec2 iv_dot2(vec2 ax, vec2 ay, vec2 az, vec2 bx, vec2 by, vec2 bz) {
 // the search costs at every node (hoisted, the casts of the 4-, 2- and
 // 1-px grids took 8-10% less time: Kummer, Barth at 512^2, same frames).
 struct BeamCentre {
-  BeamRays mr;    // the rays through the rectangle's centre (m_sx, m_sy): point intervals
-  vec2 dsx, dsy;  // SX - m_sx, SY - m_sy
+  BeamRays mr;  // the rays through the rectangle's centre (m_sx, m_sy): point intervals
+  float hx, hy;  // half-widths of the rectangle: SX - m_sx and SY - m_sy lie in [-h, h]
 };
 
 #if BC_CAST_MEAN_VALUE
 // The mean-value form of G = F o P^-1 in the beam's own coordinates: with
 // grad F over the piece's world box, G's partial derivatives are
-// dG/dw = grad F . B, dG/dsx = grad F . r * k*a*w (k*a orthographic), dG/dsy =
-// grad F . u * k*w (k), and
+// dG/dw = grad F . B, dG/dsx = grad F . (k*a*r) w (orthographic: without w),
+// dG/dsy = grad F . (k*u) w, and
 //   G(S) is inside G(m) + dG/dw (W - m_w) + dG/dsx (SX - m_sx) + dG/dsy (SY - m_sy).
 // The widths are the beam's (a sample by a sample by the piece's depth), not
-// the world box's, which for a slanted beam is several times wider.
+// the world box's, which for a slanted beam is several times wider. Each
+// offset from the centre lies in a symmetric [-h, h], so each term is
+// [-|dG| h, |dG| h] with |dG| the magnitude of the derivative's enclosure
+// (exactly what the interval product gives), and the form is G(m) + [-R, R]
+// with R = |dG/dw| h_w + |dG/dsx| h_x + |dG/dsy| h_y: nonnegative float
+// products and sums, rounded up at the end, where interval products took
+// 4 products and 6 comparisons each. (The derivatives themselves stay
+// interval dot products: their terms cancel for rays along the surface.)
 BeamCentre beam_centre(vec2 SX, vec2 SY) {
   vec2 m = vec2(0.5 * (SX.x + SX.y), 0.5 * (SY.x + SY.y));
-  return BeamCentre(beam_rays(vec2(m.x), vec2(m.y)), i_sub(SX, vec2(m.x)), i_sub(SY, vec2(m.y)));
+  vec2 dx = i_sub(SX, vec2(m.x)), dy = i_sub(SY, vec2(m.y));
+  return BeamCentre(beam_rays(vec2(m.x), vec2(m.y)), max(-dx.x, dx.y), max(-dy.x, dy.y));
 }
+float iv_mag(vec2 a) { return max(abs(a.x), abs(a.y)); }
 vec2 mean_value_in_beam(vec2 W, BeamRays br, BeamCentre c, IG g) {
-  float ka = fp.forward.w * fp.right.w, k = fp.forward.w;
-  vec2 gr = iv_dot(g.x, g.y, g.z, g_right), gu = iv_dot(g.x, g.y, g.z, g_up);
-  vec2 dw = iv_dot2(g.x, g.y, g.z, br.bx, br.by, br.bz);
-  vec2 scale = fp.eye.w == 0.0 ? W : vec2(1.0);
-  vec2 dsx = i_mul(i_mul_s(gr, ka), scale), dsy = i_mul(i_mul_s(gu, k), scale);
+  float gr = iv_mag(iv_dot(g.x, g.y, g.z, g_lat0)), gu = iv_mag(iv_dot(g.x, g.y, g.z, g_lat1));
+  float dw = iv_mag(iv_dot2(g.x, g.y, g.z, br.bx, br.by, br.bz));
   float mw = 0.5 * (W.x + W.y);
+  vec2 ow = i_sub(W, vec2(mw));
+  float hw = max(-ow.x, ow.y), sw = fp.eye.w == 0.0 ? iv_mag(W) : 1.0;
+  // 4 roundings at most on the longest chain (sw * hx, * gr, two sums), each
+  // within half an ulp: 16 ulps more, and FLT_MIN per op where products
+  // of tiny values flush to 0, bound the rest.
+  float r = upw(dw * hw + gr * (sw * c.hx) + gu * (sw * c.hy), 16.0, 8.0 * IV_MINN);
+  if (isnan(r)) r = IV_INF;  // an unbounded derivative (inf * 0 cannot occur: every h > 0)
   // A tiny box around P^-1(m).
   vec2 gm = bc_f_interval(i_add(c.mr.ax, i_mul_s(c.mr.bx, mw)), i_add(c.mr.ay, i_mul_s(c.mr.by, mw)),
                           i_add(c.mr.az, i_mul_s(c.mr.bz, mw)));
   if (iv_is_empty(gm)) return IV_ENTIRE;
-  return i_add(gm, i_add(i_add(i_mul(dw, i_sub(W, vec2(mw))), i_mul(dsx, c.dsx)), i_mul(dsy, c.dsy)));
+  return vec2(dn(gm.x - r), up(gm.y + r));
 }
 #endif
 
@@ -282,6 +294,8 @@ void main() {
   g_right = cam.right.xyz;
   g_up = cam.up.xyz;
   g_depths = cam.tol.zw;
+  g_lat0 = (fp.forward.w * fp.right.w) * g_right;
+  g_lat1 = fp.forward.w * g_up;
   uint count = bp.level.z == 1u ? bp.grid.x : min(counters[bp.slots.x], bp.grid.w);
   uint lanes = gl_NumWorkGroups.x * gl_WorkGroupSize.x;
   for (uint i = gl_GlobalInvocationID.x; i < count; i += lanes) {
