@@ -76,6 +76,13 @@ void BeamScheduler::set_options(const BeamOptions& bo) {
 BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const ShaderOptions& so, const BeamOptions& bo)
     : ctx_(ctx) {
   set_options(bo);
+  // The probe settles a beam by one subgroup ballot over its samples
+  // (probe.comp), so it probes beams of at most a subgroup's lanes: side^2
+  // <= subgroup size (lavapipe's 8 lanes: 2 samples wide; 32: 4). Without
+  // subgroup ballots in compute shaders, no probe.
+  probe_limit_ = ctx.subgroup_ballot() ? 1 : 0;
+  while (probe_limit_ && 2 * probe_limit_ <= gpu::kMaxProbeSide && 4 * probe_limit_ * probe_limit_ <= ctx.subgroup_size())
+    probe_limit_ *= 2;
   auto t0 = std::chrono::steady_clock::now();
   const uint32_t push = sizeof(gpu::BeamPass);
   auto build = [&](const char* pass, std::vector<Evaluator> evs, std::vector<VkDescriptorType> bindings,
@@ -196,7 +203,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   // rest to a cast queue (a third region, or on the last grid the free half),
   // which the grid then casts. Args entries past kMaxBeamLevels are the cast
   // queues' (each entry written once per frame: no write-after-read).
-  const uint32_t probe_max = std::min(opts_.probe_side, gpu::kMaxProbeSide);
+  const uint32_t probe_max = std::min(opts_.probe_side, probe_limit_);
   auto probed = [&](uint32_t l) { return l > 0 && l < levels && (tile >> l) <= probe_max; };
   probe_from_ = levels;
   for (uint32_t l = levels; l-- > 1;)

@@ -27,8 +27,8 @@ struct BeamOptions {
   // gradient is specialised (engine/codegen/interval_emit.cpp), 8 and 16 are
   // within noise of 4 (Kummer, Barth, torus at 512^2, frames interleaved).
   float mean_value_max_side = 4.0f;
-  // Grids of beams up to `probe_side` samples wide (at most kMaxProbeSide; 0:
-  // none) are probed first (shaders/beam/probe.comp): a beam whose every
+  // Grids of beams up to `probe_side` samples wide (0: none; at most
+  // kMaxProbeSide, and side^2 at most the device's subgroup size) are probed first (shaders/beam/probe.comp): a beam whose every
   // sample's centre ray changes sign within its parent's piece and
   // `probe_steps` more steps of one sample's precision length is settled
   // without being cast.
@@ -96,6 +96,7 @@ class BeamScheduler {
   uint32_t width_ = 0, height_ = 0, spp_ = 1, tile_samples_ = 0;
   bool work_recorded_ = false;
   uint32_t probe_from_ = 0;   // the first probed grid (levels_: none); every later one is too
+  uint32_t probe_limit_ = 0;  // widest beams the device's subgroups let the probe settle (0: none)
   uint32_t cast_groups_ = 0;  // resolved BeamOptions::cast_groups
   std::vector<uint32_t> work_offsets_;  // per grid, then the probe, then shading
   const vk::Buffer *bound_params_ = nullptr, *bound_pixels_ = nullptr, *bound_counters_ = nullptr;

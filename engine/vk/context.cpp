@@ -299,6 +299,8 @@ Context::Context(const ContextOptions& opts)
   p2.pNext = &sub;
   vkGetPhysicalDeviceProperties2(physical_, &p2);
   subgroup_size_ = sub.subgroupSize;
+  const VkSubgroupFeatureFlags want = VK_SUBGROUP_FEATURE_VOTE_BIT | VK_SUBGROUP_FEATURE_BALLOT_BIT;
+  subgroup_ballot_ = (sub.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) && (sub.supportedOperations & want) == want;
 
   device_ = std::make_unique<Device>(physical_, queue_family_, opts.device_extensions);
   vkGetDeviceQueue(device(), queue_family_, 0, &queue_);

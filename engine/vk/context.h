@@ -89,6 +89,8 @@ class Context {
   const VkPhysicalDeviceLimits& limits() const { return limits_; }
   bool has_timestamps() const { return timestamps_; }
   uint32_t subgroup_size() const { return subgroup_size_; }
+  // Compute shaders may use subgroup votes and ballots (GL_KHR_shader_subgroup_vote, _ballot).
+  bool subgroup_ballot() const { return subgroup_ballot_; }
 
   // A memory type with `want` among `type_bits`; throws if none.
   uint32_t find_memory(uint32_t type_bits, VkMemoryPropertyFlags want) const;
@@ -109,6 +111,7 @@ class Context {
   uint32_t queue_family_ = 0;
   bool timestamps_ = false;
   uint32_t subgroup_size_ = 1;
+  bool subgroup_ballot_ = false;
   std::unique_ptr<Device> device_;
   VkQueue queue_ = VK_NULL_HANDLE;
   CommandPoolHandle pool_;

@@ -1,6 +1,7 @@
 // The centre-ray probe (a shortcut into DESIGN.md §1's last step), run on
-// the queue of a grid of beams at most kMaxProbeSide samples wide before
-// that grid is cast. A sign change of F along a sample's centre ray proves a
+// the queue of a grid of small beams (BeamOptions::probe_side samples wide
+// at most, and no more samples than a subgroup has lanes) before that grid
+// is cast. A sign change of F along a sample's centre ray proves a
 // surface point inside the sample's frustum, so its one-sample beam would
 // find a piece there: the sample is a hit without any beam.
 //
@@ -19,6 +20,8 @@
 // below. (Probing beams wider than 2 samples settles few of them: their
 // starts come from grids without the mean-value form, many pieces in front
 // of the surface.)
+#extension GL_KHR_shader_subgroup_vote : require
+#extension GL_KHR_shader_subgroup_ballot : require
 layout(local_size_x = kLocalSize1D) in;
 layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
 layout(std430, set = 0, binding = 1) buffer Q { uvec2 queue[]; };  // in: bp.queue.x; to cast: bp.queue.y
@@ -33,9 +36,6 @@ layout(push_constant) uniform P { BeamPass bp; };
 
 #include "common/ray_common.glsl"
 #include "common/beam_samples.glsl"
-
-// Per beam of this workgroup: how many of its samples found no sign change.
-shared uint s_unsettled[kLocalSize1D];
 
 // The centre ray through sample `cell` (o + t d) and the first step of it,
 // from depth w0 at `steps` steps of the one-sample precision length, over
@@ -67,14 +67,11 @@ bool probe_ray(uvec2 cell, float w0, float steps, out vec3 o, out vec3 d, out ve
 
 void main() {
   load_camera();
-  // Invocation j: sample j % side^2 (row-major) of queued beam j / side^2; a
-  // workgroup holds whole beams (side^2 divides kLocalSize1D).
+  // Invocation j: sample j % side^2 (row-major) of queued beam j / side^2.
   uint side = bp.level.y, per_beam = side * side, j = gl_GlobalInvocationID.x;
-  uint local_beam = gl_LocalInvocationIndex / per_beam, sub = j % per_beam;
+  uint sub = j % per_beam;
   bool first = sub == 0u;
   bool valid = j / per_beam < min(counters[bp.slots.x], bp.grid.w);
-  if (first) s_unsettled[local_beam] = 0u;
-  barrier();
   uvec2 q = valid ? queue[bp.queue.x + j / per_beam] : uvec2(0u);
   uvec2 cell = uvec2(q.x & 0xffffu, q.x >> 16) * side + uvec2(sub % side, sub / side);
   bool inside = valid && cell.x < bp.grid.y && cell.y < bp.grid.z;  // past the image's edge: nothing to do
@@ -82,10 +79,22 @@ void main() {
   vec3 o, d;
   vec4 br;
   bool found = inside && probe_ray(cell, w0, 2.0 * float(side) + fp.beam.w, o, d, br);
-  if (inside && !found) atomicAdd(s_unsettled[local_beam], 1u);
-  barrier();
+  // Whether every sample of the beam found a root: one ballot, as a beam's
+  // samples are consecutive lanes of one subgroup (the host probes beams of
+  // at most a subgroup's lanes, a power of two, so they never straddle
+  // two). Measured against counting in shared memory between two barriers,
+  // the 2-px probe took 25-30% less time (torus 11.8 -> 8.5 ms, Kummer
+  // 8.2 -> 6.0, 512^2, the same frames). Vulkan does not promise that a
+  // subgroup holds consecutive invocations in order; where one does not
+  // (every lane's j minus its lane index differs), no beam is settled: all
+  // are cast, as without the probe.
+  uint lane0 = gl_SubgroupInvocationID - sub;  // the lane of the beam's sample 0
+  uvec4 unsettled = subgroupBallot(inside && !found);
+  bool in_order = subgroupAllEqual(j - gl_SubgroupInvocationID) && (j - gl_SubgroupInvocationID) % per_beam == 0u &&
+                  gl_SubgroupSize % per_beam == 0u;
+  uint mask = per_beam >= 32u ? ~0u : (1u << per_beam) - 1u;
+  bool settled = in_order && ((unsettled[(lane0 >> 5) & 3u] >> (lane0 & 31u)) & mask) == 0u;
   if (!valid) return;
-  bool settled = s_unsettled[local_beam] == 0u;
   // Only a settled beam's brackets are refined (an unsettled one's samples
   // are probed again, or cast, on the next grid).
   if (settled && inside) samples[cell.y * bp.grid.y + cell.x] = vec2(refine_sign_change(o, d, br.x, br.y, br.z, br.w), -1.0);

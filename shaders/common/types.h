@@ -51,7 +51,8 @@ BC_CONST kCounterLevelEvals = kCounterQueue + kMaxBeamLevels;  // + level: inter
 // + level: beams of a probed grid that the probe could not settle (then cast)
 BC_CONST kCounterProbeCast = kCounterLevelEvals + kMaxBeamLevels;
 BC_CONST kCounterCount = kCounterProbeCast + kMaxBeamLevels;
-// Widest beams the centre-ray probe handles: one workgroup holds a beam's samples.
+// Widest beams the centre-ray probe handles (the device's subgroups may allow
+// fewer: a beam's samples must fit one subgroup, see beam.cpp).
 BC_CONST kMaxProbeSide = 8;
 
 // Per-frame parameters of a render pass, bound twice: as a uniform buffer
