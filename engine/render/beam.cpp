@@ -100,22 +100,30 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   }
   args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args", so);
   probe_ = build("beam/probe.comp", {Evaluator::Point, Evaluator::Gradient}, {kU, kS, kS, kS, kS, kS}, "probe", so);
-  // Shading, in three pipelines (shaders/beam/shade.comp): every pixel, the
-  // march, the interval search (confirmed by the mean-value form along the ray).
-  const char* shade_names[3] = {"shade", "shade march", "shade search"};
-  // Pass 0 is built per samples per pixel side (1 or 2: straight-line code,
-  // 1.4-2.2x as fast as loops over the samples; see shade.comp), the others
-  // for any.
-  for (int k = 0; k < 4; ++k) {
-    const int pass = k < 2 ? 0 : k - 1, spp = k < 2 ? k + 1 : 0;
+  // Shading, in four pipelines (shaders/beam/shade.comp): every pixel, the
+  // hits at the probe's roots, the march, the interval search (confirmed by
+  // the mean-value form along the ray). The hits pass is built per samples
+  // per pixel side (1 or 2: straight-line code, 1.4-2.2x as fast as loops
+  // over the samples; see shade.comp), the others for any.
+  struct ShadeBuild {
+    int pass, spp;
+    std::unique_ptr<vk::Kernel>* kernel;
+    const char* name;
+  };
+  const ShadeBuild shade_builds[] = {{0, 0, &shade_pixels_, "shade"},
+                                     {4, 0, &shade_clear_, "shade"},
+                                     {3, 1, &shade_hits_[0], "shade hits"},
+                                     {3, 2, &shade_hits_[1], "shade hits"},
+                                     {1, 0, &shade_march_, "shade march"},
+                                     {2, 0, &shade_search_, "shade search"}};
+  for (const ShadeBuild& b : shade_builds) {
     ShaderOptions sso = so;
-    sso.defines.emplace_back("BC_SHADE_PASS", std::to_string(pass));
-    sso.defines.emplace_back("BC_SHADE_SPP", std::to_string(spp));
-    sso.defines.emplace_back("BC_RAY_MEAN_VALUE", pass == 2 ? "1" : "0");
+    sso.defines.emplace_back("BC_SHADE_PASS", std::to_string(b.pass));
+    sso.defines.emplace_back("BC_SHADE_SPP", std::to_string(b.spp));
+    sso.defines.emplace_back("BC_RAY_MEAN_VALUE", b.pass == 2 ? "1" : "0");
     std::vector<Evaluator> evs = {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient};
-    if (pass == 2) evs.push_back(Evaluator::IntervalGradient);
-    (k < 2 ? shade_pixels_[k] : pass == 1 ? shade_march_ : shade_search_) =
-        build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS}, shade_names[pass], sso);
+    if (b.pass == 2) evs.push_back(Evaluator::IntervalGradient);
+    *b.kernel = build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS}, b.name, sso);
   }
   // Per grid, then per probed grid's cast queue.
   args_ = std::make_unique<vk::Buffer>(ctx, 2 * gpu::kMaxBeamLevels * sizeof(glm::uvec4),
@@ -132,7 +140,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   const uint32_t tile = opts_.tile * spp;              // first-grid beam side, in samples
   uint32_t levels = 1;
   while ((tile >> (levels - 1)) > 1) ++levels;
-  if (levels >= gpu::kSearchSlot) throw Error(ErrorKind::Usage, "beam tile too large");
+  if (levels >= gpu::kShadeSlot) throw Error(ErrorKind::Usage, "beam tile too large");
   const uint32_t tiles_x = (ws + tile - 1) / tile, tiles_y = (hs + tile - 1) / tile;
   const uint32_t capacity = ws * hs;  // cells of the finest grid: bounds every grid
 
@@ -141,7 +149,8 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   // 2x2 samples.
   const uint32_t cast_capacity = ((ws + 1) / 2) * ((hs + 1) / 2);
   if (!queue_ || capacity != capacity_) {
-    VkDeviceSize qbytes = (2ull * capacity + cast_capacity) * sizeof(glm::uvec2);
+    // Then shading's two pixel queues (hits, march), at most a pixel each.
+    VkDeviceSize qbytes = (4ull * capacity + cast_capacity) * sizeof(glm::uvec2);
     if (qbytes > ctx_.limits().maxStorageBufferRange)
       throw Error(ErrorKind::Usage, "image too large for this device's storage buffers (" +
                                         std::to_string(qbytes >> 20) + " MiB beam queue)");
@@ -185,7 +194,8 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     cast_mean_value_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     args_kernel_->bind({&counters, args_.get()});
     probe_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
-    for (vk::Kernel* k : {shade_pixels_[0].get(), shade_pixels_[1].get(), shade_march_.get(), shade_search_.get()})
+    for (vk::Kernel* k : {shade_pixels_.get(), shade_clear_.get(), shade_hits_[0].get(), shade_hits_[1].get(), shade_march_.get(),
+                          shade_search_.get()})
       k->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});
     bound_params_ = &params;
     bound_pixels_ = &pixels;
@@ -193,6 +203,12 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   }
   levels_ = levels;
   tiles_ = tiles_x * tiles_y;
+  // Shading's pixel queues: hits at `shading`, march width * height further.
+  // With one sample per pixel the probe and the last grid fill them as they
+  // settle samples (work.w, shaders/common/beam_samples.glsl); otherwise
+  // shading's pass 0 does, from every pixel's samples.
+  const uint32_t shading = 2 * capacity + cast_capacity_, pixel_count = width * height;
+  const uint32_t queue_at_source = spp == 1 ? shading : 0u;
 
   constexpr uint32_t kNoPiece = 0xbf800000u;  // -1.0f: "no piece found" in the samples buffer
   rec.fill(*samples_, kNoPiece);
@@ -224,7 +240,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     bp.level = glm::uvec4(l, side, l == 0 ? 1u : 0u, last ? 1u : 0u);
     bp.queue = glm::uvec4(in, out, capacity, tiles_x);
     bp.grid = glm::uvec4(tiles_, ws, hs, capacity);
-    bp.work = glm::uvec4(work_map ? 1u : 0u, offsets[l], (ws + side - 1) / side, 0);
+    bp.work = glm::uvec4(work_map ? 1u : 0u, offsets[l], (ws + side - 1) / side, queue_at_source);
     bp.slots = glm::uvec4(gpu::kCounterQueue + l, 0, 0, 0);
     VkDeviceSize args_at = l * sizeof(glm::uvec4);
     if (probed(l)) {
@@ -233,7 +249,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
       const uint32_t cast_at = last ? out : 2 * capacity, cast_cap = last ? capacity : cast_capacity_;
       gpu::BeamPass pp = bp;
       pp.queue = glm::uvec4(in, cast_at, cast_cap, tiles_x);
-      pp.work = glm::uvec4(work_map ? 1u : 0u, offsets[levels], ws, 0);
+      pp.work = glm::uvec4(work_map ? 1u : 0u, offsets[levels], ws, queue_at_source);
       pp.slots.y = gpu::kCounterProbeCast + l;
       rec.dispatch_indirect(*probe_, *args_, args_at, &pp, "probe " + std::to_string(side) + unit);
       args_pass(gpu::kCounterProbeCast + l, gpu::kMaxBeamLevels + l, 0, cast_cap, cast_groups_);
@@ -254,22 +270,29 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
       args_pass(gpu::kCounterQueue + l + 1, l + 1, probed(l + 1) ? next * next : 0u, capacity,
                 probed(l + 1) ? 0u : cast_groups_);
   }
-  // Shading: every pixel; the pixels it deferred to the march (queue at 0);
-  // those deferred on to the search (queue at capacity). Each count becomes
-  // the next pass's indirect arguments.
+  // Shading: every pixel (the background; with more than one sample per
+  // pixel it also queues the hits at the probe's roots and the pixels to
+  // march); the hits; the march, which queues the pixels to search (at
+  // capacity, free since the last grid). Each count becomes the next pass's
+  // indirect arguments.
   gpu::BeamPass sp{};
   sp.level = glm::uvec4(0, 1, 0, 1);
-  sp.queue = glm::uvec4(0, 0, capacity, tiles_x);
+  sp.queue = glm::uvec4(0, shading + pixel_count, capacity, shading);
   sp.grid.w = capacity;
   sp.work = glm::uvec4(work_map ? 1u : 0u, offsets[levels + 1], width, 0);
-  sp.slots = glm::uvec4(0, gpu::kCounterQueue + gpu::kMarchSlot, 0, 0);
-  rec.dispatch(*shade_pixels_[spp == 1 ? 0 : 1], {width, height, 1}, &sp, "shade");
+  sp.slots = glm::uvec4(0, gpu::kCounterQueue + gpu::kMarchSlot, gpu::kCounterQueue + gpu::kShadeSlot, 0);
+  rec.dispatch(spp == 1 ? *shade_clear_ : *shade_pixels_, {width, height, 1}, &sp, "shade");
+  args_pass(gpu::kCounterQueue + gpu::kShadeSlot, gpu::kShadeSlot, 0, capacity, 0);
+  sp.queue = glm::uvec4(shading, 0, capacity, 0);
+  sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kShadeSlot, 0, 0, 0);
+  rec.dispatch_indirect(*shade_hits_[spp == 1 ? 0 : 1], *args_, gpu::kShadeSlot * sizeof(glm::uvec4), &sp,
+                        "shade hits");
   args_pass(gpu::kCounterQueue + gpu::kMarchSlot, gpu::kMarchSlot, 0, capacity, 0);
-  sp.queue = glm::uvec4(0, capacity, capacity, tiles_x);
+  sp.queue = glm::uvec4(shading + pixel_count, capacity, capacity, 0);
   sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kMarchSlot, gpu::kCounterQueue + gpu::kSearchSlot, 0, 0);
   rec.dispatch_indirect(*shade_march_, *args_, gpu::kMarchSlot * sizeof(glm::uvec4), &sp, "shade march");
   args_pass(gpu::kCounterQueue + gpu::kSearchSlot, gpu::kSearchSlot, 0, capacity, 0);
-  sp.queue = glm::uvec4(capacity, 0, 0, tiles_x);  // the last pass defers nothing
+  sp.queue = glm::uvec4(capacity, 0, 0, 0);  // the last pass defers nothing
   sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kSearchSlot, 0, 0, 0);
   rec.dispatch_indirect(*shade_search_, *args_, gpu::kSearchSlot * sizeof(glm::uvec4), &sp, "shade search");
 }

@@ -84,9 +84,10 @@ class BeamScheduler {
   double compile_ms_ = 0.0;
   bool from_cache_ = true;
   std::unique_ptr<vk::Kernel> cast_, cast_mean_value_, args_kernel_, probe_;
-  // Shading: every pixel (at 1 and 2 samples per pixel side), the march,
-  // the interval search.
-  std::unique_ptr<vk::Kernel> shade_pixels_[2], shade_march_, shade_search_;
+  // Shading: every pixel (queuing hits from the samples; or, with one
+  // sample per pixel, only the background), the hits at the probe's roots
+  // (at 1 and 2 samples per pixel side), the march, the interval search.
+  std::unique_ptr<vk::Kernel> shade_pixels_, shade_clear_, shade_hits_[2], shade_march_, shade_search_;
   std::unique_ptr<vk::Buffer> queue_, samples_, args_;
   // The work map: one cell per beam of each grid, one per sample for the
   // probe, then 2 per pixel for shading.

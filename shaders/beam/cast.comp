@@ -258,6 +258,7 @@ void finish_beam(Beam b) {
   if (b.piece.x < 0.0) return;  // background
   if (bp.level.w == 1u) {  // last grid: one-sample beams
     samples[b.cell.y * bp.grid.y + b.cell.x] = b.piece;
+    queue_pixel_to_march(b.cell.y * bp.grid.y + b.cell.x);
     return;
   }
   // Push the children that lie in the image, together.

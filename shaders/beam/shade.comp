@@ -16,23 +16,28 @@
 // fraction of hit samples, the colour the coverage-weighted shade over the
 // background.
 //
-// Three passes, each its own pipeline holding only the code it runs
-// (BC_SHADE_PASS): lavapipe pays for the code a shader holds even on lanes
-// that skip it (measured: the march compiled out of the per-pixel pass made
-// it 10 ms faster at 512^2), and divergence costs per subgroup.
-//  0: every pixel (2D grid): the probe's roots and the background; a pixel
-//     with a cast piece is appended to the march queue;
-//  1: the march queue (1D, indirect): the march along the centre ray; a
-//     pixel whose march finds no sign change goes on to the search queue;
+// Four passes, each its own pipeline holding only the code it runs
+// (BC_SHADE_PASS): lavapipe runs all the code a shader holds on every lane,
+// whatever the lanes' branches take (measured: the march compiled out of
+// the per-pixel pass made it 10 ms faster at 512^2), and divergence costs
+// per subgroup. In the order they run:
+//  0: every pixel (2D grid): the background is written; a pixel with a
+//     cast piece is appended to the march queue, the others to the hits
+//     queue. With one sample per pixel, pass 4 instead: the background
+//     everywhere, as the probe and the last grid queued the hits;
+//  3: the hits queue (1D, indirect): shading at the probe's roots;
+//  1: the march queue: the march along the centre ray; a pixel whose march
+//     finds no sign change goes on to the search queue;
 //  2: the search queue: the march again, then the interval search.
-// Pass 0 is built for 1 or 2 samples per pixel side (BC_SHADE_SPP, the
-// host's choice per frame): straight-line code, without loops over the
-// pixel's samples. Measured at 512^2, the same frames bit for bit with pass
-// 0 in 46-71% of the time: at 1 bpp torus 14.0 -> 8.5 ms, Kummer 17.4 ->
-// 8.1, blobs 12.9 -> 5.9; at 4 bpp Kummer 27.6 -> 14.5, torus 37.8 -> 26.7.
-// The samples per side are a uniform lavapipe did not specialise on, and
-// its loops cost per iteration whatever they hold. (Passes 1 and 2, over a
-// few thousand pixels, gained nothing at 1 bpp: BC_SHADE_SPP 0, loops.)
+// The hits pass is built for 1 or 2 samples per pixel side (BC_SHADE_SPP,
+// the host's choice per frame): straight-line code, without loops over the
+// pixel's samples. Measured at 512^2 (then in the per-pixel pass), the same
+// frames bit for bit in 46-71% of the time: at 1 bpp torus 14.0 -> 8.5 ms,
+// Kummer 17.4 -> 8.1, blobs 12.9 -> 5.9; at 4 bpp Kummer 27.6 -> 14.5,
+// torus 37.8 -> 26.7. The samples per side are a uniform lavapipe did not
+// specialise on, and its loops cost per iteration whatever they hold.
+// (Passes 1 and 2, over a few thousand pixels, gained nothing at 1 bpp:
+// BC_SHADE_SPP 0, loops; pass 0 loops over a pixel's samples, a few loads.)
 layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
 layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
 // The camera's fields, read from a storage buffer copy (see FrameParams).
@@ -40,15 +45,19 @@ layout(std430, set = 0, binding = 6) readonly buffer Cam { FrameParams cam; };
 layout(std430, set = 0, binding = 1) writeonly buffer Out { Pixel pixels[]; };
 layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
 layout(std430, set = 0, binding = 3) readonly buffer S { vec2 samples[]; };
-// Pixels deferred to the next pass: read at bp.queue.x (passes 1, 2), appended
-// at bp.queue.y (passes 0, 1) counting in counter slot bp.slots.y.
+// Pixel queues: read at bp.queue.x (passes 3, 1, 2) counted in slot
+// bp.slots.x; appended at bp.queue.y (passes 0, 1) counting in slot
+// bp.slots.y, and by pass 0 at bp.queue.w counting in slot bp.slots.z.
 layout(std430, set = 0, binding = 4) buffer Q { uvec2 queue[]; };
 // Work map (bp.work.x == 1): per pixel, shading's interval evaluations at
-// bp.work.y and its point evaluations one image further; pass 0 sets them,
+// bp.work.y and its point evaluations one image further; pass 0 (or 4) sets them,
 // the later passes add their own (each pixel has one writer per pass).
 layout(std430, set = 0, binding = 5) buffer Wk { uint work[]; };
 layout(push_constant) uniform P { BeamPass bp; };
 
+#if BC_SHADE_PASS == 0
+#extension GL_KHR_shader_subgroup_ballot : require
+#endif
 #include "common/ray_search.glsl"
 
 // This invocation's tallies: to the frame's counters and the work map.
@@ -56,7 +65,7 @@ void flush_work(uvec2 px) {
   flush_counters();
   if (bp.work.x != 1u) return;
   uint k = bp.work.y + px.y * fp.size.x + px.x, n = fp.size.x * fp.size.y;
-  if (BC_SHADE_PASS > 0) {
+  if (BC_SHADE_PASS != 0 && BC_SHADE_PASS != 4) {  // not the pixel's first pass
     work[k] += g_interval_evals;
     work[k + n] += g_point_evals;
   } else {
@@ -65,16 +74,16 @@ void flush_work(uvec2 px) {
   }
 }
 
-// Appends pixel px to the next pass's queue (which holds every pixel, so it
-// cannot be full: false, counted, if it were).
-bool defer(uvec2 px) {
-  uint slot = atomicAdd(counters[bp.slots.y], 1u);
-  if (slot >= bp.queue.z) {
+// Appends pixel px to the queue at `offset` counted in counter slot `slot`
+// (a queue that holds every pixel, so it cannot be full: false, counted, if
+// it were).
+bool append(uint offset, uint slot, uvec2 px) {
+  uint at = atomicAdd(counters[slot], 1u);
+  if (at >= bp.queue.z) {
     atomicAdd(counters[kCounterOverflow], 1u);
     return false;
   }
-  queue[bp.queue.y + slot] = uvec2(px.y * fp.size.x + px.x, 0u);
-  flush_work(px);
+  queue[offset + at] = uvec2(px.y * fp.size.x + px.x, 0u);
   return true;
 }
 
@@ -103,7 +112,7 @@ bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
   // A root the probe already found; else look for it on the centre ray
   // in the piece, then in a window past it.
   float t = piece.y < 0.0 ? piece.x : -1.0;
-#if BC_SHADE_PASS > 0
+#if BC_SHADE_PASS == 1 || BC_SHADE_PASS == 2
   float reach = piece.y + fp.beam.y * (piece.y - piece.x);
   float t0, t1;
   if (t < 0.0 && clip(o, d, t0, t1)) {
@@ -123,7 +132,10 @@ bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
       }
       if (change) t = refine_sign_change(o, d, ta, tb, fa, fb);
 #if BC_SHADE_PASS == 1
-      if (t < 0.0 && defer(px)) return false;  // no sign change: the interval search
+      if (t < 0.0 && append(bp.queue.y, bp.slots.y, px)) {  // no sign change: the interval search
+        flush_work(px);
+        return false;
+      }
 #else
       // The interval search: the first root in the window, if any. None:
       // the piece may be a false one (interval overestimation near a
@@ -140,8 +152,8 @@ bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
     }
   }
 #endif
-  // No root: the piece's middle (pass 0 meets a cast piece only if the
-  // march queue was full).
+  // No root: the piece's middle (the hits pass meets a cast piece only if
+  // the march queue was full).
   if (t < 0.0) t = 0.5 * (piece.x + piece.y);
   vec3 p = o + t * d;
   vec3 nrm = surface_normal(p, d);
@@ -155,41 +167,81 @@ bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
   return true;
 }
 
+#if BC_SHADE_PASS == 4
+// Pass 4, with one sample per pixel: every pixel starts as the background;
+// the probe and the last grid queued the hit pixels as they settled them
+// (shaders/common/beam_samples.glsl), so this pass reads nothing.
+void main() {
+  uvec2 px = gl_GlobalInvocationID.xy;
+  if (px.x >= fp.size.x || px.y >= fp.size.y) return;
+  pixels[px.y * fp.size.x + px.x] = Pixel(vec4(fp.background.xyz, 0.0), vec4(uintBitsToFloat(0x7f800000u), vec3(0.0)));
+  flush_work(px);
+}
+#elif BC_SHADE_PASS == 0
+// Pass 0: a pixel with no hit sample is the background, written here; one
+// with a cast piece goes to the march queue (bp.queue.y, counted in slot
+// bp.slots.y), the others (every hit sample a root the probe found) to the
+// hits queue (bp.queue.w, slot bp.slots.z). This pass holds no evaluator:
+// lavapipe runs all of a shader's code on every lane, so shading the
+// background pixels in the same pass as the hits cost them the gradient's
+// and the shade's code (as did the deferral, on every pixel).
+void main() {
+  uvec2 px = gl_GlobalInvocationID.xy;
+  if (px.x >= fp.size.x || px.y >= fp.size.y) return;
+  uint s = fp.size.z, row = fp.size.x * s;
+  bool hit = false, cast_piece = false;
+  for (uint j = 0u; j < s; ++j)
+    for (uint i = 0u; i < s; ++i) {
+      vec2 piece = samples[(px.y * s + j) * row + px.x * s + i];
+      hit = hit || piece.x >= 0.0;
+      cast_piece = cast_piece || is_cast_piece(piece);
+    }
+  // One atomic per subgroup and queue (per lane they took most of the
+  // pass's time), then each lane's slot from the ballot.
+  uvec4 to_march = subgroupBallot(hit && cast_piece), to_hits = subgroupBallot(hit && !cast_piece);
+  uint n_march = subgroupBallotBitCount(to_march), n_hits = subgroupBallotBitCount(to_hits);
+  uint march0 = 0u, hits0 = 0u;
+  if (subgroupElect()) {
+    if (n_march > 0u) march0 = atomicAdd(counters[bp.slots.y], n_march);
+    if (n_hits > 0u) hits0 = atomicAdd(counters[bp.slots.z], n_hits);
+  }
+  march0 = subgroupBroadcastFirst(march0);
+  hits0 = subgroupBroadcastFirst(hits0);
+  uint at = cast_piece ? march0 + subgroupBallotExclusiveBitCount(to_march)
+                       : hits0 + subgroupBallotExclusiveBitCount(to_hits);
+  bool queued = hit && at < bp.queue.z;
+  if (queued) queue[(cast_piece ? bp.queue.y : bp.queue.w) + at] = uvec2(px.y * fp.size.x + px.x, 0u);
+  if (hit && !queued) atomicAdd(counters[kCounterOverflow], 1u);
+  if (!queued)
+    // (A full queue, which cannot happen, leaves a hit pixel flat: the surface colour, covered.)
+    pixels[px.y * fp.size.x + px.x] = hit ? Pixel(vec4(fp.color.xyz, 1.0), vec4(0.0, 0.0, 0.0, 1.0))
+                                          : Pixel(vec4(fp.background.xyz, 0.0), vec4(uintBitsToFloat(0x7f800000u), vec3(0.0)));
+  flush_work(px);
+}
+#else
+// Passes 3 (hits), 1 (march) and 2 (search): one pixel of the queue at
+// bp.queue.x (counted in slot bp.slots.x) per invocation.
 void main() {
   load_camera();
-  uvec2 px;
-  if (BC_SHADE_PASS > 0) {
-    uint q = gl_WorkGroupID.x * (kLocalSide2D * kLocalSide2D) + gl_LocalInvocationIndex;
-    if (q >= min(counters[bp.slots.x], bp.grid.w)) return;
-    uint idx = queue[bp.queue.x + q].x;
-    px = uvec2(idx % fp.size.x, idx / fp.size.x);
-  } else {
-    px = gl_GlobalInvocationID.xy;
-    if (px.x >= fp.size.x || px.y >= fp.size.y) return;
-  }
+  uint q = gl_WorkGroupID.x * (kLocalSide2D * kLocalSide2D) + gl_LocalInvocationIndex;
+  if (q >= min(counters[bp.slots.x], bp.grid.w)) return;
+  uint idx = queue[bp.queue.x + q].x;
+  uvec2 px = uvec2(idx % fp.size.x, idx / fp.size.x);
   Acc acc = Acc(vec3(0.0), 0.0, uintBitsToFloat(0x7f800000u), vec3(0.0));
 #if BC_SHADE_SPP == 1
-  vec2 piece = samples[px.y * fp.size.x + px.x];
-#if BC_SHADE_PASS == 0
-  // A cast piece (not a root the probe found) needs the march: defer.
-  if (is_cast_piece(piece) && defer(px)) return;
-#endif
-  if (!add_sample(px, vec2(0.5), piece, acc)) return;
+  if (!add_sample(px, vec2(0.5), samples[px.y * fp.size.x + px.x], acc)) return;
   float ns = 1.0;
 #elif BC_SHADE_SPP == 2
   // The four samples in the order of the loops below (row by row).
   uint row = 2u * fp.size.x, k = 2u * px.y * row + 2u * px.x;
   vec2 p00 = samples[k], p10 = samples[k + 1u], p01 = samples[k + row], p11 = samples[k + row + 1u];
-#if BC_SHADE_PASS == 0
-  if ((is_cast_piece(p00) || is_cast_piece(p10) || is_cast_piece(p01) || is_cast_piece(p11)) && defer(px)) return;
-#endif
   if (!add_sample(px, vec2(0.25, 0.25), p00, acc) || !add_sample(px, vec2(0.75, 0.25), p10, acc) ||
       !add_sample(px, vec2(0.25, 0.75), p01, acc) || !add_sample(px, vec2(0.75, 0.75), p11, acc))
     return;
   float ns = 4.0;
 #else
-#if BC_SHADE_PASS == 0
-#error "pass 0 is built for 1 or 2 samples per pixel side (BC_SHADE_SPP)"
+#if BC_SHADE_PASS == 3
+#error "the hits pass is built for 1 or 2 samples per pixel side (BC_SHADE_SPP)"
 #endif
   uint s = fp.size.z;
   for (uint j = 0u; j < s; ++j)
@@ -203,3 +255,4 @@ void main() {
   pixels[px.y * fp.size.x + px.x] = Pixel(vec4(acc.rgb / ns, acc.hits / ns), vec4(acc.zmin, acc.nmin));
   flush_work(px);
 }
+#endif

@@ -43,10 +43,11 @@ BC_CONST kCounterQueue = 8;      // + level: beams pushed into the queue of that
 // Grids of the beam caster: 16-sample tiles refine to 1 sample in 5 levels;
 // 16 slots leave room for 2^15-sample tiles.
 BC_CONST kMaxBeamLevels = 16;
-// Queue-count slots (and args entries) of shading's march and search queues
-// (shaders/beam/shade.comp): no grid uses the last two levels.
+// Queue-count slots (and args entries) of shading's march, search and hits
+// queues (shaders/beam/shade.comp): no grid uses the last three levels.
 BC_CONST kMarchSlot = kMaxBeamLevels - 1;
 BC_CONST kSearchSlot = kMaxBeamLevels - 2;
+BC_CONST kShadeSlot = kMaxBeamLevels - 3;
 BC_CONST kCounterLevelEvals = kCounterQueue + kMaxBeamLevels;  // + level: interval evaluations of that grid
 // + level: beams of a probed grid that the probe could not settle (then cast)
 BC_CONST kCounterProbeCast = kCounterLevelEvals + kMaxBeamLevels;
@@ -95,7 +96,9 @@ struct BeamPass {
   uvec4 grid;   // x: first-grid tile count, y, z: sample grid width, height (pixels * side),
                 // w: capacity of the input queue
   uvec4 work;   // per-beam work map (RenderOptions::work_map): x: 1 to record it;
-                // y: this pass's offset in the work buffer; z: cells per row of this grid
+                // y: this pass's offset in the work buffer; z: cells per row of this grid;
+                // w (one sample per pixel, cast and probe): where shading's pixel queues
+                // begin in the queue buffer (hits, then march, width * height each); 0: none
   uvec4 slots;  // x: the counter slot holding a queue-fed pass's beam count;
                 // y, z, w: args.comp turns counter slot y, times w invocations per
                 // beam (0: 1), into the indirect arguments at entry z
