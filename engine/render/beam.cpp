@@ -25,13 +25,17 @@
 // probed grid reads its queue in the probe, which appends the beams it did
 // not settle to a cast queue (a third region of a quarter of the capacity:
 // a grid of 2-sample beams has no more; on the last grid the free half),
-// and the grid casts that.
+// and the grid casts that. A fourth region holds shading's pixel queues
+// (hits and march, up to a pixel each: twice the capacity bounds both).
 // Expensive, long-lived: the pipelines (per formula). Per image size:
 // the queue, samples and argument buffers and the descriptor sets. Per frame:
-// the frame parameters and the recorded command buffer. Shading runs in three
-// passes: every pixel, then (indirect, compacted) those with a cast piece to
-// march from, then the few whose centre ray needs the interval search, so
-// each runs on full subgroups and only with the code it needs.
+// the frame parameters and the recorded command buffer. Shading runs in four
+// passes: every pixel (the background), then, indirect and compacted, the
+// hits at the probe's roots, those with a cast piece to march from, and the
+// few whose centre ray needs the interval search, so each runs on full
+// subgroups and only with the code it needs. With one sample per pixel the
+// probe and the last grid queue those pixels as they settle them; with
+// more, the per-pixel pass queues them from the samples.
 #include "render/beam.h"
 
 #include <algorithm>
@@ -144,12 +148,11 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   const uint32_t tiles_x = (ws + tile - 1) / tile, tiles_y = (hs + tile - 1) / tile;
   const uint32_t capacity = ws * hs;  // cells of the finest grid: bounds every grid
 
-  // Per image size: the queue (two halves) and one piece per sample.
-  // Cast queues of probed grids 2 or more samples wide: at most one beam per
-  // 2x2 samples.
+  // Per image size: the queue (two halves, the cast queue, shading's pixel
+  // queues) and one piece per sample. Cast queues of probed grids 2 or more
+  // samples wide: at most one beam per 2x2 samples.
   const uint32_t cast_capacity = ((ws + 1) / 2) * ((hs + 1) / 2);
   if (!queue_ || capacity != capacity_) {
-    // Then shading's two pixel queues (hits, march), at most a pixel each.
     VkDeviceSize qbytes = (4ull * capacity + cast_capacity) * sizeof(glm::uvec2);
     if (qbytes > ctx_.limits().maxStorageBufferRange)
       throw Error(ErrorKind::Usage, "image too large for this device's storage buffers (" +
