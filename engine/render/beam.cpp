@@ -103,10 +103,13 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     (mv ? cast_mean_value_ : cast_) = build("beam/cast.comp", evs, {kU, kS, kS, kS, kS, kS}, "cast", cso);
   }
   args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args", so);
-  probe_ = build("beam/probe.comp", {Evaluator::Point, Evaluator::Gradient}, {kU, kS, kS, kS, kS, kS}, "probe", so);
-  // Shading, in four pipelines (shaders/beam/shade.comp): every pixel, the
-  // hits at the probe's roots, the march, the interval search (confirmed by
-  // the mean-value form along the ray). The hits pass is built per samples
+  // Built only where it runs: its subgroup ballots need the device's support.
+  if (probe_limit_ > 0)
+    probe_ = build("beam/probe.comp", {Evaluator::Point, Evaluator::Gradient}, {kU, kS, kS, kS, kS, kS}, "probe", so);
+  // Shading (shaders/beam/shade.comp): every pixel (queuing from the
+  // samples; with one sample per pixel, the background only), the hits at
+  // the probe's roots, the march, the interval search (confirmed by the
+  // mean-value form along the ray). The hits pass is built per samples
   // per pixel side (1 or 2: straight-line code, 1.4-2.2x as fast as loops
   // over the samples; see shade.comp), the others for any.
   struct ShadeBuild {
@@ -196,7 +199,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     cast_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     cast_mean_value_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     args_kernel_->bind({&counters, args_.get()});
-    probe_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
+    if (probe_) probe_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     for (vk::Kernel* k : {shade_pixels_.get(), shade_clear_.get(), shade_hits_[0].get(), shade_hits_[1].get(), shade_march_.get(),
                           shade_search_.get()})
       k->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});

@@ -55,9 +55,6 @@ layout(std430, set = 0, binding = 4) buffer Q { uvec2 queue[]; };
 layout(std430, set = 0, binding = 5) buffer Wk { uint work[]; };
 layout(push_constant) uniform P { BeamPass bp; };
 
-#if BC_SHADE_PASS == 0
-#extension GL_KHR_shader_subgroup_ballot : require
-#endif
 #include "common/ray_search.glsl"
 
 // This invocation's tallies: to the frame's counters and the work map.
@@ -181,10 +178,11 @@ void main() {
 // Pass 0: a pixel with no hit sample is the background, written here; one
 // with a cast piece goes to the march queue (bp.queue.y, counted in slot
 // bp.slots.y), the others (every hit sample a root the probe found) to the
-// hits queue (bp.queue.w, slot bp.slots.z). This pass holds no evaluator:
+// hits queue (bp.queue.w, slot bp.slots.z). This pass runs no evaluator:
 // lavapipe runs all of a shader's code on every lane, so shading the
-// background pixels in the same pass as the hits cost them the gradient's
-// and the shade's code (as did the deferral, on every pixel).
+// hits in the same pass cost every background pixel the gradient's and the
+// shade's code. (Reading the samples is most of this pass's time: with one
+// sample per pixel, pass 4 replaces it.)
 void main() {
   uvec2 px = gl_GlobalInvocationID.xy;
   if (px.x >= fp.size.x || px.y >= fp.size.y) return;
@@ -196,22 +194,7 @@ void main() {
       hit = hit || piece.x >= 0.0;
       cast_piece = cast_piece || is_cast_piece(piece);
     }
-  // One atomic per subgroup and queue (per lane they took most of the
-  // pass's time), then each lane's slot from the ballot.
-  uvec4 to_march = subgroupBallot(hit && cast_piece), to_hits = subgroupBallot(hit && !cast_piece);
-  uint n_march = subgroupBallotBitCount(to_march), n_hits = subgroupBallotBitCount(to_hits);
-  uint march0 = 0u, hits0 = 0u;
-  if (subgroupElect()) {
-    if (n_march > 0u) march0 = atomicAdd(counters[bp.slots.y], n_march);
-    if (n_hits > 0u) hits0 = atomicAdd(counters[bp.slots.z], n_hits);
-  }
-  march0 = subgroupBroadcastFirst(march0);
-  hits0 = subgroupBroadcastFirst(hits0);
-  uint at = cast_piece ? march0 + subgroupBallotExclusiveBitCount(to_march)
-                       : hits0 + subgroupBallotExclusiveBitCount(to_hits);
-  bool queued = hit && at < bp.queue.z;
-  if (queued) queue[(cast_piece ? bp.queue.y : bp.queue.w) + at] = uvec2(px.y * fp.size.x + px.x, 0u);
-  if (hit && !queued) atomicAdd(counters[kCounterOverflow], 1u);
+  bool queued = hit && append(cast_piece ? bp.queue.y : bp.queue.w, cast_piece ? bp.slots.y : bp.slots.z, px);
   if (!queued)
     // (A full queue, which cannot happen, leaves a hit pixel flat: the surface colour, covered.)
     pixels[px.y * fp.size.x + px.x] = hit ? Pixel(vec4(fp.color.xyz, 1.0), vec4(0.0, 0.0, 0.0, 1.0))
