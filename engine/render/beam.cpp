@@ -117,7 +117,7 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     std::unique_ptr<vk::Kernel>* kernel;
     const char* name;
   };
-  const ShadeBuild shade_builds[] = {{0, 0, &shade_pixels_, "shade"},
+  const ShadeBuild shade_builds[] = {{0, 2, &shade_pixels_, "shade"},
                                      {4, 0, &shade_clear_, "shade"},
                                      {3, 1, &shade_hits_[0], "shade hits"},
                                      {3, 2, &shade_hits_[1], "shade hits"},

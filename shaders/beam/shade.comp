@@ -37,7 +37,8 @@
 // torus 37.8 -> 26.7. The samples per side are a uniform lavapipe did not
 // specialise on, and its loops cost per iteration whatever they hold.
 // (Passes 1 and 2, over a few thousand pixels, gained nothing at 1 bpp:
-// BC_SHADE_SPP 0, loops; pass 0 loops over a pixel's samples, a few loads.)
+// BC_SHADE_SPP 0, loops. Pass 0 runs only with 2 samples per side, and is
+// built for it.)
 layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
 layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
 // The camera's fields, read from a storage buffer copy (see FrameParams).
@@ -186,14 +187,16 @@ void main() {
 void main() {
   uvec2 px = gl_GlobalInvocationID.xy;
   if (px.x >= fp.size.x || px.y >= fp.size.y) return;
-  uint s = fp.size.z, row = fp.size.x * s;
-  bool hit = false, cast_piece = false;
-  for (uint j = 0u; j < s; ++j)
-    for (uint i = 0u; i < s; ++i) {
-      vec2 piece = samples[(px.y * s + j) * row + px.x * s + i];
-      hit = hit || piece.x >= 0.0;
-      cast_piece = cast_piece || is_cast_piece(piece);
-    }
+#if BC_SHADE_SPP != 2
+#error "pass 0 runs with 2 samples per pixel side (with 1, pass 4 replaces it)"
+#endif
+  // Straight-line reads of the four samples (loops over them on the
+  // uniform samples per side took 8-30% longer: Kummer 17.3 -> 11.7 ms at
+  // 4 bpp, torus 12.8 -> 11.8, Barth 12.5 -> 11.5, the same frames).
+  uint row = 2u * fp.size.x, k = 2u * px.y * row + 2u * px.x;
+  vec2 p00 = samples[k], p10 = samples[k + 1u], p01 = samples[k + row], p11 = samples[k + row + 1u];
+  bool hit = p00.x >= 0.0 || p10.x >= 0.0 || p01.x >= 0.0 || p11.x >= 0.0;
+  bool cast_piece = is_cast_piece(p00) || is_cast_piece(p10) || is_cast_piece(p01) || is_cast_piece(p11);
   bool queued = hit && append(cast_piece ? bp.queue.y : bp.queue.w, cast_piece ? bp.slots.y : bp.slots.z, px);
   if (!queued)
     // (A full queue, which cannot happen, leaves a hit pixel flat: the surface colour, covered.)
