@@ -28,7 +28,8 @@
 //  3: the hits queue (1D, indirect): shading at the probe's roots;
 //  1: the march queue: the march along the centre ray; a pixel whose march
 //     finds no sign change goes on to the search queue;
-//  2: the search queue: the march again, then the interval search.
+//  2: the search queue: the march again for every sample, then the
+//     interval search for the samples whose march found no sign change.
 // The hits pass is built for 1 or 2 samples per pixel side (BC_SHADE_SPP,
 // the host's choice per frame): straight-line code, without loops over the
 // pixel's samples. Measured at 512^2 (then in the per-pixel pass), the same
@@ -96,62 +97,65 @@ struct Acc {
   vec3 nmin;
 };
 
-// Adds the sample at `offset` in pixel px, whose piece is `piece`: the
-// background, or the shade at its depth on the sample's centre ray (the
-// probe's root; else, in passes 1 and 2, the march and the interval search
-// from the piece). False if pass 1 deferred the pixel to the search.
-bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
-  if (piece.x < 0.0) {
-    acc.rgb += fp.background.xyz;
-    return true;
-  }
-  vec3 o, d;
-  make_ray(vec2(px) + offset, o, d);
-  // A root the probe already found; else look for it on the centre ray
-  // in the piece, then in a window past it.
-  float t = piece.y < 0.0 ? piece.x : -1.0;
 #if BC_SHADE_PASS == 1 || BC_SHADE_PASS == 2
-  float reach = piece.y + fp.beam.y * (piece.y - piece.x);
-  float t0, t1;
-  if (t < 0.0 && clip(o, d, t0, t1)) {
-    float a = max(piece.x, t0), c = min(reach, t1), step = piece.y - piece.x;
-    if (a <= c) {
-      // The first step with a sign change, refined after the march (inside
-      // it, lavapipe would run the refinement's code at every step).
-      float ta = a, fa = f_at(o, d, a), tb = a, fb = fa;
-      bool change = false;
-      for (;;) {
-        tb = min(ta + step, c);
-        fb = f_at(o, d, tb);
-        change = fa * fb <= 0.0;
-        if (change || tb >= c) break;
-        ta = tb;
-        fa = fb;
-      }
-      if (change) t = refine_sign_change(o, d, ta, tb, fa, fb);
-#if BC_SHADE_PASS == 1
-      if (t < 0.0 && append(bp.queue.y, bp.slots.y, px)) {  // no sign change: the interval search
-        flush_work(px);
-        return false;
-      }
-#else
-      // The interval search: the first root in the window, if any. None:
-      // the piece may be a false one (interval overestimation near a
-      // singular point or in a fold) in front of the surface the centre ray
-      // does meet, so search on to the box's far side before settling for
-      // the piece's middle (which made 1% of Kummer's fully covered pixels
-      // 10-30% too near). One call site in a loop: each call inlines the
-      // whole search, and the second runs only where a lane needs it.
-      for (int k = 0; k < 2 && t < 0.0; ++k) {
-        if (k == 1 && !(c < t1)) break;
-        t = search(o, d, k == 0 ? a : c, k == 0 ? c : t1);
-      }
-#endif
-    }
+// The part of a cast piece's centre ray o + t d to look at: from the piece's
+// near end through a window of fp.beam.y piece lengths past it (c), and the
+// ray's exit from the box (t1). False if the ray misses the box.
+bool piece_window(vec3 o, vec3 d, vec2 piece, out float a, out float c, out float t1) {
+  float t0;
+  bool in_box = clip(o, d, t0, t1);
+  a = max(piece.x, t0);
+  c = min(piece.y + fp.beam.y * (piece.y - piece.x), t1);
+  return in_box && a <= c;
+}
+
+// The march: F at steps of one piece length through the window, the first
+// sign change refined to float resolution (after the march: inside it,
+// lavapipe would run the refinement's code at every step). -1 if none; then
+// `more` says the interval search should look (the window is not empty).
+float march_depth(vec3 o, vec3 d, vec2 piece, out bool more) {
+  float a, c, t1;
+  more = false;
+  if (!piece_window(o, d, piece, a, c, t1)) return -1.0;
+  float step = piece.y - piece.x;
+  float ta = a, fa = f_at(o, d, a), tb = a, fb = fa;
+  bool change = false;
+  for (;;) {
+    tb = min(ta + step, c);
+    fb = f_at(o, d, tb);
+    change = fa * fb <= 0.0;
+    if (change || tb >= c) break;
+    ta = tb;
+    fa = fb;
   }
+  if (change) return refine_sign_change(o, d, ta, tb, fa, fb);
+  more = true;
+  return -1.0;
+}
 #endif
-  // No root: the piece's middle (the hits pass meets a cast piece only if
-  // the march queue was full).
+
+#if BC_SHADE_PASS == 2
+// The interval search: the first root in the window, if any. None: the
+// piece may be a false one (interval overestimation near a singular point
+// or in a fold) in front of the surface the centre ray does meet, so search
+// on to the box's far side before settling for the piece's middle (which
+// made 1% of Kummer's fully covered pixels 10-30% too near). One call site
+// in a loop: each call inlines the whole search, and the second runs only
+// where a lane needs it.
+float search_depth(vec3 o, vec3 d, vec2 piece) {
+  float a, c, t1, t = -1.0;
+  piece_window(o, d, piece, a, c, t1);
+  for (int k = 0; k < 2 && t < 0.0; ++k) {
+    if (k == 1 && !(c < t1)) break;
+    t = search(o, d, k == 0 ? a : c, k == 0 ? c : t1);
+  }
+  return t;
+}
+#endif
+
+// Adds a hit sample to the pixel's sums: the shade at depth t on its centre
+// ray (no root, t < 0: the piece's middle).
+void shade_sample(vec3 o, vec3 d, vec2 piece, float t, inout Acc acc) {
   if (t < 0.0) t = 0.5 * (piece.x + piece.y);
   vec3 p = o + t * d;
   vec3 nrm = surface_normal(p, d);
@@ -162,6 +166,30 @@ bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
     acc.zmin = z;
     acc.nmin = nrm;
   }
+}
+
+// Adds the sample at `offset` in pixel px, whose piece is `piece`: the
+// background, or the shade at its depth on the sample's centre ray (the
+// probe's root; in pass 1 the march from a cast piece). False if pass 1
+// deferred the pixel to the search (no sign change).
+bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
+  if (piece.x < 0.0) {
+    acc.rgb += fp.background.xyz;
+    return true;
+  }
+  vec3 o, d;
+  make_ray(vec2(px) + offset, o, d);
+  float t = piece.y < 0.0 ? piece.x : -1.0;  // a root the probe found
+#if BC_SHADE_PASS == 1
+  bool more = false;
+  if (t < 0.0) t = march_depth(o, d, piece, more);
+  if (more && append(bp.queue.y, bp.slots.y, px)) {
+    flush_work(px);
+    return false;
+  }
+#endif
+  // (The hits pass meets a cast piece only if the march queue was full.)
+  shade_sample(o, d, piece, t, acc);
   return true;
 }
 
@@ -225,6 +253,45 @@ void main() {
       !add_sample(px, vec2(0.25, 0.75), p01, acc) || !add_sample(px, vec2(0.75, 0.75), p11, acc))
     return;
   float ns = 4.0;
+#elif BC_SHADE_PASS == 2
+  // The search pass: first every sample's march, then the interval search
+  // for the samples that need it, one at a time (the loop runs as often as
+  // the subgroup's lane with the most such samples, where a search inside
+  // the loop over all samples ran the search's code for every sample), then
+  // the shading. Measured at 4 bpp, 512^2, the same frames: the pass took
+  // 22.5 -> 14.7 ms on Kummer, 28.2 -> 16.3 on Barth, 4.3 -> 2.2 on torus,
+  // 9.6 -> 4.7 on tangle, 6.7 -> 3.6 on blobs; at 1 bpp level.
+  uint s = fp.size.z, n = s * s, need = 0u;
+  vec2 pieces[4];
+  float ts[4];
+  for (uint k = 0u; k < n; ++k) {
+    uvec2 sample_xy = px * s + uvec2(k % s, k / s);
+    pieces[k] = samples[sample_xy.y * (fp.size.x * s) + sample_xy.x];
+    ts[k] = -1.0;
+    if (!is_cast_piece(pieces[k])) continue;
+    vec3 o, d;
+    make_ray(vec2(px) + (vec2(k % s, k / s) + 0.5) / float(s), o, d);
+    bool more;
+    ts[k] = march_depth(o, d, pieces[k], more);
+    if (more) need |= 1u << k;
+  }
+  while (need != 0u) {
+    uint k = uint(findLSB(need));
+    need &= need - 1u;
+    vec3 o, d;
+    make_ray(vec2(px) + (vec2(k % s, k / s) + 0.5) / float(s), o, d);
+    ts[k] = search_depth(o, d, pieces[k]);
+  }
+  for (uint k = 0u; k < n; ++k) {
+    if (pieces[k].x < 0.0) {
+      acc.rgb += fp.background.xyz;
+      continue;
+    }
+    vec3 o, d;
+    make_ray(vec2(px) + (vec2(k % s, k / s) + 0.5) / float(s), o, d);
+    shade_sample(o, d, pieces[k], pieces[k].y < 0.0 ? pieces[k].x : ts[k], acc);
+  }
+  float ns = float(n);
 #else
 #if BC_SHADE_PASS == 3
 #error "the hits pass is built for 1 or 2 samples per pixel side (BC_SHADE_SPP)"
