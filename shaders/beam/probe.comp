@@ -97,15 +97,17 @@ void main() {
   if (!valid) return;
   // Only a settled beam's brackets are refined (an unsettled one's samples
   // are probed again, or cast, on the next grid).
-  if (settled && inside) samples[cell.y * bp.grid.y + cell.x] = vec2(refine_sign_change(o, d, br.x, br.y, br.z, br.w), -1.0);
+  float root = settled && inside ? refine_sign_change(o, d, br.x, br.y, br.z, br.w) : -1.0;
+  if (settled && inside) samples[cell.y * bp.grid.y + cell.x] = vec2(root, -1.0);
   // One sample per pixel: the settled pixels go to shading's hits queue
-  // (see queue_pixel_to_march), with one atomic per subgroup.
+  // (see queue_pixel_to_march) with their root, so the hits pass reads no
+  // sample; one atomic per subgroup.
   uvec4 to_hits = subgroupBallot(settled && inside && bp.work.w != 0u);
   uint n_hits = subgroupBallotBitCount(to_hits), hits0 = 0u;
   if (subgroupElect() && n_hits > 0u) hits0 = atomicAdd(counters[kCounterQueue + kShadeSlot], n_hits);
   hits0 = subgroupBroadcastFirst(hits0);
   if (settled && inside && bp.work.w != 0u)
-    queue[bp.work.w + hits0 + subgroupBallotExclusiveBitCount(to_hits)] = uvec2(cell.y * bp.grid.y + cell.x, 0u);
+    queue[bp.work.w + hits0 + subgroupBallotExclusiveBitCount(to_hits)] = uvec2(cell.y * bp.grid.y + cell.x, floatBitsToUint(root));
   flush_counters();
   if (inside && bp.work.x == 1u) work[bp.work.y + cell.y * bp.grid.y + cell.x] += g_point_evals;
   uvec2 origin = uvec2(q.x & 0xffffu, q.x >> 16) * side;

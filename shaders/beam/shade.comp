@@ -239,10 +239,14 @@ void main() {
   load_camera();
   uint q = gl_WorkGroupID.x * (kLocalSide2D * kLocalSide2D) + gl_LocalInvocationIndex;
   if (q >= min(counters[bp.slots.x], bp.grid.w)) return;
-  uint idx = queue[bp.queue.x + q].x;
-  uvec2 px = uvec2(idx % fp.size.x, idx / fp.size.x);
+  uvec2 entry = queue[bp.queue.x + q];
+  uvec2 px = uvec2(entry.x % fp.size.x, entry.x / fp.size.x);
   Acc acc = Acc(vec3(0.0), 0.0, uintBitsToFloat(0x7f800000u), vec3(0.0));
-#if BC_SHADE_SPP == 1
+#if BC_SHADE_SPP == 1 && BC_SHADE_PASS == 3
+  // One sample per pixel: the probe queued the pixel with its root.
+  add_sample(px, vec2(0.5), vec2(uintBitsToFloat(entry.y), -1.0), acc);
+  float ns = 1.0;
+#elif BC_SHADE_SPP == 1
   if (!add_sample(px, vec2(0.5), samples[px.y * fp.size.x + px.x], acc)) return;
   float ns = 1.0;
 #elif BC_SHADE_SPP == 2
