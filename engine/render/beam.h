@@ -28,10 +28,10 @@ struct BeamOptions {
   // within noise of 4 (Kummer, Barth, torus at 512^2, frames interleaved).
   float mean_value_max_side = 4.0f;
   // Grids of beams up to `probe_side` samples wide (0: none; at most
-  // kMaxProbeSide, and side^2 at most the device's subgroup size) are probed first (shaders/beam/probe.comp): a beam whose every
-  // sample's centre ray changes sign within its parent's piece and
-  // `probe_steps` more steps of one sample's precision length is settled
-  // without being cast.
+  // kMaxProbeSide, and side^2 at most the device's subgroup size) are
+  // probed first (shaders/beam/probe.comp): a beam whose every sample's
+  // centre ray changes sign within its parent's piece and `probe_steps` more
+  // steps of one sample's precision length is settled without being cast.
   // Measured (512^2, 1 bpp, lavapipe, A/B with frames interleaved), frame
   // time without -> with the probe: torus 81 -> 57 ms, Kummer 156 -> 123,
   // Barth 111 -> 90, tangle 83 -> 53, blobs 161 -> 74. Wider probes (4, 8)

@@ -46,12 +46,7 @@ layout(push_constant) uniform P { BeamPass bp; };
 #include "common/beam_samples.glsl"
 
 uint g_interval_evals = 0u, g_mean_value_evals = 0u;
-// The camera, read from its storage buffer once per invocation, at the top
-// of main: the mean-value form needs it at every step of the search, and on
-// lavapipe a storage-buffer read in the loop cost 4x the 1-pixel grid's time
-// (lane by lane: see load_camera in shaders/common/ray_common.glsl).
-vec3 g_eye, g_forward, g_right, g_up;
-vec2 g_depths;  // smallest and largest view depth of the scene box's corners
+#include "common/camera.glsl"
 vec3 g_lat0, g_lat1;  // k*a*r and k*u (the lateral steps of a ray per unit sx, sy), in float
 
 // A beam's world points are A + w B with A, B interval vectors fixed per beam:
@@ -290,11 +285,7 @@ void finish_beam(Beam b) {
 // next beam from an atomic counter instead balanced better but lost a few
 // beams per frame on lavapipe: an atomic inside this loop.)
 void main() {
-  g_eye = cam.eye.xyz;
-  g_forward = cam.forward.xyz;
-  g_right = cam.right.xyz;
-  g_up = cam.up.xyz;
-  g_depths = cam.tol.zw;
+  load_camera();
   g_lat0 = (fp.forward.w * fp.right.w) * g_right;
   g_lat1 = fp.forward.w * g_up;
   uint count = bp.level.z == 1u ? bp.grid.x : min(counters[bp.slots.x], bp.grid.w);

@@ -86,6 +86,12 @@ bool append(uint offset, uint slot, uvec2 px) {
   return true;
 }
 
+// A pixel with no hit sample.
+Pixel background_pixel() { return Pixel(vec4(fp.background.xyz, 0.0), vec4(uintBitsToFloat(0x7f800000u), vec3(0.0))); }
+
+// Where sample k (row by row) of a pixel with s x s samples lies in it.
+vec2 sample_offset(uint k, uint s) { return (vec2(k % s, k / s) + 0.5) / float(s); }
+
 // A piece the last grid cast (x, y >= 0), not a root the probe found (y < 0)
 // nor the background (x < 0).
 bool is_cast_piece(vec2 piece) { return piece.x >= 0.0 && piece.y >= 0.0; }
@@ -200,7 +206,7 @@ bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
 void main() {
   uvec2 px = gl_GlobalInvocationID.xy;
   if (px.x >= fp.size.x || px.y >= fp.size.y) return;
-  pixels[px.y * fp.size.x + px.x] = Pixel(vec4(fp.background.xyz, 0.0), vec4(uintBitsToFloat(0x7f800000u), vec3(0.0)));
+  pixels[px.y * fp.size.x + px.x] = background_pixel();
   flush_work(px);
 }
 #elif BC_SHADE_PASS == 0
@@ -228,8 +234,7 @@ void main() {
   bool queued = hit && append(cast_piece ? bp.queue.y : bp.queue.w, cast_piece ? bp.slots.y : bp.slots.z, px);
   if (!queued)
     // (A full queue, which cannot happen, leaves a hit pixel flat: the surface colour, covered.)
-    pixels[px.y * fp.size.x + px.x] = hit ? Pixel(vec4(fp.color.xyz, 1.0), vec4(0.0, 0.0, 0.0, 1.0))
-                                          : Pixel(vec4(fp.background.xyz, 0.0), vec4(uintBitsToFloat(0x7f800000u), vec3(0.0)));
+    pixels[px.y * fp.size.x + px.x] = hit ? Pixel(vec4(fp.color.xyz, 1.0), vec4(0.0, 0.0, 0.0, 1.0)) : background_pixel();
   flush_work(px);
 }
 #else
@@ -242,12 +247,10 @@ void main() {
   uvec2 entry = queue[bp.queue.x + q];
   uvec2 px = uvec2(entry.x % fp.size.x, entry.x / fp.size.x);
   Acc acc = Acc(vec3(0.0), 0.0, uintBitsToFloat(0x7f800000u), vec3(0.0));
-#if BC_SHADE_SPP == 1 && BC_SHADE_PASS == 3
-  // One sample per pixel: the probe queued the pixel with its root.
+#if BC_SHADE_SPP == 1
+  // Only the hits pass is built for one sample per pixel: the probe queued
+  // the pixel with its root.
   add_sample(px, vec2(0.5), vec2(uintBitsToFloat(entry.y), -1.0), acc);
-  float ns = 1.0;
-#elif BC_SHADE_SPP == 1
-  if (!add_sample(px, vec2(0.5), samples[px.y * fp.size.x + px.x], acc)) return;
   float ns = 1.0;
 #elif BC_SHADE_SPP == 2
   // The four samples in the order of the loops below (row by row).
@@ -274,7 +277,7 @@ void main() {
     ts[k] = -1.0;
     if (!is_cast_piece(pieces[k])) continue;
     vec3 o, d;
-    make_ray(vec2(px) + (vec2(k % s, k / s) + 0.5) / float(s), o, d);
+    make_ray(vec2(px) + sample_offset(k, s), o, d);
     bool more;
     ts[k] = march_depth(o, d, pieces[k], more);
     if (more) need |= 1u << k;
@@ -283,7 +286,7 @@ void main() {
     uint k = uint(findLSB(need));
     need &= need - 1u;
     vec3 o, d;
-    make_ray(vec2(px) + (vec2(k % s, k / s) + 0.5) / float(s), o, d);
+    make_ray(vec2(px) + sample_offset(k, s), o, d);
     ts[k] = search_depth(o, d, pieces[k]);
   }
   for (uint k = 0u; k < n; ++k) {
@@ -292,7 +295,7 @@ void main() {
       continue;
     }
     vec3 o, d;
-    make_ray(vec2(px) + (vec2(k % s, k / s) + 0.5) / float(s), o, d);
+    make_ray(vec2(px) + sample_offset(k, s), o, d);
     shade_sample(o, d, pieces[k], pieces[k].y < 0.0 ? pieces[k].x : ts[k], acc);
   }
   float ns = float(n);
@@ -305,7 +308,7 @@ void main() {
     for (uint i = 0u; i < s; ++i) {
       uvec2 sample_xy = px * s + uvec2(i, j);
       vec2 piece = samples[sample_xy.y * (fp.size.x * s) + sample_xy.x];
-      if (!add_sample(px, (vec2(i, j) + 0.5) / float(s), piece, acc)) return;
+      if (!add_sample(px, sample_offset(j * s + i, s), piece, acc)) return;
     }
   float ns = float(s * s);
 #endif

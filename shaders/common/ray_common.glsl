@@ -6,21 +6,7 @@
 
 uint g_interval_evals = 0u, g_point_evals = 0u, g_undecided = 0u, g_singular = 0u;
 
-// The camera (cam's eye, forward, right, up and tol.zw), which every pass's
-// main() reads first, before any branch. lavapipe loads a storage buffer
-// once per subgroup only where every lane runs the load; inside a branch or
-// a loop it loads lane by lane. Measured at 512^2: shading's per-pixel pass
-// 12.9 -> 6.4 ms on the torus (make_ray read cam), the 2-px probe
-// 16.8 -> 11.4 ms (one read of cam.tol after its barrier).
-vec3 g_eye, g_forward, g_right, g_up;
-vec2 g_depths;  // smallest and largest view depth of the scene box's corners
-void load_camera() {
-  g_eye = cam.eye.xyz;
-  g_forward = cam.forward.xyz;
-  g_right = cam.right.xyz;
-  g_up = cam.up.xyz;
-  g_depths = cam.tol.zw;
-}
+#include "common/camera.glsl"
 
 void make_ray(vec2 pix, out vec3 o, out vec3 d) {
   float sx = 2.0 * pix.x / float(fp.size.x) - 1.0;

@@ -64,7 +64,7 @@ BC_CONST kMaxProbeSide = 8;
 // read from the uniform buffer, a moving camera cost a 1.5 s recompile per
 // frame (torus, 512^2). The other fields change only with the settings.
 // Passes copy the camera into registers at the top of main (load_camera in
-// shaders/common/ray_common.glsl; cast.comp's main): see there why.
+// shaders/common/camera.glsl): see there why.
 struct FrameParams {
   vec4 eye;         // xyz: eye E; w: 0 perspective, 1 orthographic
   vec4 forward;     // xyz: f; w: k = tan(fovy/2) (perspective) or height/2 (ortho)
