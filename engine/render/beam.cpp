@@ -34,8 +34,13 @@
 // hits at the probe's roots, those with a cast piece to march from, and the
 // few whose centre ray needs the interval search, so each runs on full
 // subgroups and only with the code it needs. With one sample per pixel the
-// probe and the last grid queue those pixels as they settle them; with
-// more, the per-pixel pass queues them from the samples.
+// probe queues its pixels as it settles them, and the last grid writes one
+// march entry per beam at the beam's index (the march skips the empty
+// ones), which keeps the grid's order though refills finish beams out of
+// it; with more, the per-pixel pass queues them from the samples. The
+// casts come in four pipelines, with or without the mean-value form, and
+// for the last grid or the others (which push children): lavapipe runs
+// every branch's code on every lane, so code a grid cannot take still costs.
 #include "render/beam.h"
 
 #include <algorithm>
@@ -85,6 +90,12 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   // <= subgroup size (lavapipe's 8 lanes: 2 samples wide; 32: 4). Without
   // subgroup ballots in compute shaders, no probe.
   probe_limit_ = ctx.subgroup_ballot() ? 1 : 0;
+  // A subgroup refills its lanes when at most 5/8 of them still search (the
+  // rest idle): measured on lavapipe's 8 lanes at 512^2, refilling at 3, 4,
+  // 5, 6 or 7 searching lanes took the 1-px cast of Barth 9.8, 8.9, 8.7,
+  // 9.3 and 9.7 ms against 11.2-11.5 without refills (two runs; start and
+  // finish run at every refill). Without subgroup ballots, no refills.
+  refill_lanes_ = ctx.subgroup_ballot() ? ctx.subgroup_size() * 5 / 8 : 0;
   while (probe_limit_ && 2 * probe_limit_ <= gpu::kMaxProbeSide && 4 * probe_limit_ * probe_limit_ <= ctx.subgroup_size())
     probe_limit_ *= 2;
   auto t0 = std::chrono::steady_clock::now();
@@ -95,13 +106,16 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     from_cache_ = from_cache_ && k.spirv_from_cache;
     return std::move(k.kernel);
   };
-  for (int mv = 0; mv < 2; ++mv) {
-    ShaderOptions cso = so;
-    cso.defines.emplace_back("BC_CAST_MEAN_VALUE", std::to_string(mv));
-    std::vector<Evaluator> evs = {Evaluator::Interval};
-    if (mv) evs.push_back(Evaluator::IntervalGradient);
-    (mv ? cast_mean_value_ : cast_) = build("beam/cast.comp", evs, {kU, kS, kS, kS, kS, kS}, "cast", cso);
-  }
+  for (int mv = 0; mv < 2; ++mv)
+    for (int last = 0; last < 2; ++last) {
+      ShaderOptions cso = so;
+      cso.defines.emplace_back("BC_CAST_MEAN_VALUE", std::to_string(mv));
+      cso.defines.emplace_back("BC_CAST_LAST", std::to_string(last));
+      cso.defines.emplace_back("BC_CAST_REFILL", ctx.subgroup_ballot() ? "1" : "0");
+      std::vector<Evaluator> evs = {Evaluator::Interval};
+      if (mv) evs.push_back(Evaluator::IntervalGradient);
+      cast_[mv][last] = build("beam/cast.comp", evs, {kU, kS, kS, kS, kS, kS}, "cast", cso);
+    }
   args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args", so);
   // Built only where it runs: its subgroup ballots need the device's support.
   if (probe_limit_ > 0)
@@ -196,8 +210,8 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   if (bound_params_ != &params || bound_pixels_ != &pixels || bound_counters_ != &counters) {
     // The last binding is the frame parameters again, as a storage buffer
     // (the camera's fields, see FrameParams in shaders/common/types.h).
-    cast_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
-    cast_mean_value_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
+    for (auto& by_last : cast_)
+      for (auto& k : by_last) k->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     args_kernel_->bind({&counters, args_.get()});
     if (probe_) probe_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     for (vk::Kernel* k : {shade_pixels_.get(), shade_clear_.get(), shade_hits_[0].get(), shade_hits_[1].get(), shade_march_.get(),
@@ -243,7 +257,12 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     const bool last = l + 1 == levels;
     const uint32_t in = (l % 2) * capacity, out = ((l + 1) % 2) * capacity;
     gpu::BeamPass bp{};
-    bp.level = glm::uvec4(l, side, l == 0 ? 1u : 0u, last ? 1u : 0u);
+    bp.level = glm::uvec4(l, side, l == 0 ? 1u : 0u, 0u);
+    // Grids the probe ran on hold the beams it could not settle, whose
+    // searches differ most in length: there a subgroup refills its idle
+    // lanes with new beams once only refill_lanes are still searching
+    // (cast.comp). Elsewhere lanes wait for the subgroup's longest search.
+    if (probed(l)) bp.level.w = refill_lanes_;
     bp.queue = glm::uvec4(in, out, capacity, tiles_x);
     bp.grid = glm::uvec4(tiles_, ws, hs, capacity);
     bp.work = glm::uvec4(work_map ? 1u : 0u, offsets[l], (ws + side - 1) / side, queue_at_source);
@@ -265,7 +284,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
       args_at = (gpu::kMaxBeamLevels + l) * sizeof(glm::uvec4);
     }
     std::string label = "cast " + std::to_string(side) + unit;
-    const vk::Kernel& k = side <= opts_.mean_value_max_side * spp ? *cast_mean_value_ : *cast_;
+    const vk::Kernel& k = *cast_[side <= opts_.mean_value_max_side * spp ? 1 : 0][last ? 1 : 0];
     const uint32_t first_threads = cast_groups_ ? std::min(tiles_, cast_groups_ * gpu::kLocalSize1D) : tiles_;
     if (l == 0) rec.dispatch(k, {first_threads, 1, 1}, &bp, label);
     else rec.dispatch_indirect(k, *args_, args_at, &bp, label);
@@ -293,9 +312,15 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kShadeSlot, 0, 0, 0);
   rec.dispatch_indirect(*shade_hits_[spp == 1 ? 0 : 1], *args_, gpu::kShadeSlot * sizeof(glm::uvec4), &sp,
                         "shade hits");
-  args_pass(gpu::kCounterQueue + gpu::kMarchSlot, gpu::kMarchSlot, 0, capacity, 0);
+  // With one sample per pixel the last grid wrote the march queue, one entry
+  // per beam it cast (cast.comp's finish_beam): its count is that grid's.
+  const uint32_t last_level = levels - 1;
+  const uint32_t march_slot = spp > 1 ? gpu::kCounterQueue + gpu::kMarchSlot
+                              : probed(last_level) ? gpu::kCounterProbeCast + last_level
+                                                   : gpu::kCounterQueue + last_level;
+  args_pass(march_slot, gpu::kMarchSlot, 0, capacity, 0);
   sp.queue = glm::uvec4(shading + pixel_count, capacity, capacity, 0);
-  sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kMarchSlot, gpu::kCounterQueue + gpu::kSearchSlot, 0, 0);
+  sp.slots = glm::uvec4(march_slot, gpu::kCounterQueue + gpu::kSearchSlot, 0, 0);
   rec.dispatch_indirect(*shade_march_, *args_, gpu::kMarchSlot * sizeof(glm::uvec4), &sp, "shade march");
   args_pass(gpu::kCounterQueue + gpu::kSearchSlot, gpu::kSearchSlot, 0, capacity, 0);
   sp.queue = glm::uvec4(capacity, 0, 0, 0);  // the last pass defers nothing

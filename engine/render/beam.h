@@ -83,7 +83,9 @@ class BeamScheduler {
   BeamOptions opts_;
   double compile_ms_ = 0.0;
   bool from_cache_ = true;
-  std::unique_ptr<vk::Kernel> cast_, cast_mean_value_, args_kernel_, probe_;
+  // The casts: [mean-value form][last grid] (BC_CAST_MEAN_VALUE, BC_CAST_LAST).
+  std::unique_ptr<vk::Kernel> cast_[2][2];
+  std::unique_ptr<vk::Kernel> args_kernel_, probe_;
   // Shading: every pixel (queuing hits from the samples; or, with one
   // sample per pixel, only the background), the hits at the probe's roots
   // (at 1 and 2 samples per pixel side), the march, the interval search.
@@ -97,6 +99,7 @@ class BeamScheduler {
   uint32_t width_ = 0, height_ = 0, spp_ = 1, tile_samples_ = 0;
   bool work_recorded_ = false;
   uint32_t probe_from_ = 0;   // the first probed grid (levels_: none); every later one is too
+  uint32_t refill_lanes_ = 0;  // cast.comp's refill threshold on probed grids (BeamPass::level.w; 0: none)
   uint32_t probe_limit_ = 0;  // widest beams the device's subgroups let the probe settle (0: none)
   uint32_t cast_groups_ = 0;  // resolved BeamOptions::cast_groups
   std::vector<uint32_t> work_offsets_;  // per grid, then the probe, then shading

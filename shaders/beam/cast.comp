@@ -31,6 +31,10 @@
 // (one-sample beams) it writes the piece to the samples buffer for shading.
 // Children of one beam are pushed together, so neighbouring beams share a
 // subgroup (divergence costs per 8-lane subgroup on lavapipe).
+#if BC_CAST_REFILL
+#extension GL_KHR_shader_subgroup_ballot : require
+#extension GL_KHR_shader_subgroup_vote : require
+#endif
 layout(local_size_x = kLocalSize1D) in;
 layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
 // The camera's fields, read from a storage buffer copy (see FrameParams).
@@ -170,13 +174,14 @@ struct Beam {
   BeamRays br;
   BeamCentre centre;  // mean-value grids only
   float slope, w1, lo, seg_len, span;
-  uint n, iter, evals0;  // evals0: the invocation's evaluation count when this beam started
+  uint index, n, iter, evals0;  // index in this grid; evals0: the invocation's evaluation count when it started
   vec2 piece;
 };
 
 // Sets up beam i of this grid and its search from its start depth.
 Beam start_beam(uint i) {
   Beam b;
+  b.index = i;
   float w_start = fp.up.w;  // near
   if (bp.level.z == 1u) {
     b.cell = uvec2(i % bp.queue.w, i / bp.queue.w);
@@ -250,12 +255,17 @@ bool search_step(inout Beam b) {
 // children pushed together into the next grid's queue.
 void finish_beam(Beam b) {
   if (bp.work.x == 1u) work[bp.work.y + b.cell.y * bp.work.z + b.cell.x] = g_interval_evals + g_mean_value_evals - b.evals0;
+#if BC_CAST_LAST
+  // One sample per pixel: the beam's entry in shading's march queue, at its
+  // own index, so the march and search passes meet the pixels in this
+  // grid's (spatially coherent) order, not in the order the beams finished
+  // (with refills, see main: the shading search pass took 0.4-0.8 ms longer,
+  // Barth 512^2); ~0u for a background beam (the march pass skips it).
+  uint pixel = b.cell.y * bp.grid.y + b.cell.x;
+  if (bp.work.w != 0u) queue[bp.work.w + bp.grid.y * bp.grid.z + b.index] = uvec2(b.piece.x < 0.0 ? ~0u : pixel, 0u);
+  if (b.piece.x >= 0.0) samples[pixel] = b.piece;
+#else
   if (b.piece.x < 0.0) return;  // background
-  if (bp.level.w == 1u) {  // last grid: one-sample beams
-    samples[b.cell.y * bp.grid.y + b.cell.x] = b.piece;
-    queue_pixel_to_march(b.cell.y * bp.grid.y + b.cell.x);
-    return;
-  }
   // Push the children that lie in the image, together.
   uint child_side = bp.level.y / 2u;
   uvec2 kids[4];
@@ -273,6 +283,7 @@ void finish_beam(Beam b) {
       write_samples(kids[c] * child_side, child_side, b.piece);
     }
   }
+#endif
 }
 
 // Persistent invocations: the grid may be dispatched with fewer invocations
@@ -284,17 +295,56 @@ void finish_beam(Beam b) {
 // invocation made Kummer's and Barth's small grids 5-15% faster). (Taking the
 // next beam from an atomic counter instead balanced better but lost a few
 // beams per frame on lavapipe: an atomic inside this loop.)
+// Refills (BC_CAST_REFILL, where the device has subgroup ballots): a lane
+// whose search is over waits for the subgroup only until no more than
+// bp.level.w lanes still search; then every idle lane starts its next beam
+// and the subgroup steps on. (bp.level.w = 0: each lane waits for the
+// subgroup's longest search.) The host refills on the grids the probe ran
+// on, whose beams are the ones it could not settle, with the most uneven
+// searches: there 45% of the lanes' steps were idle without refills, 19%
+// with them (Barth's 1-px grid). Start and finish run at every refill, so
+// refilling at every finished search was no faster than waiting. Which beam
+// a lane takes next does not depend on the other lanes, so the frame does
+// not either (nor on whether the subgroup's lanes run together).
 void main() {
   load_camera();
   g_lat0 = (fp.forward.w * fp.right.w) * g_right;
   g_lat1 = fp.forward.w * g_up;
   uint count = bp.level.z == 1u ? bp.grid.x : min(counters[bp.slots.x], bp.grid.w);
   uint lanes = gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+  // The first grid's beam count, in its slot like every later grid's (the
+  // march pass reads the last grid's: with 1-px tiles the first grid is it).
+  if (bp.level.z == 1u && gl_GlobalInvocationID.x == 0u) counters[kCounterQueue] = count;
+#if BC_CAST_REFILL
+  uint i = gl_GlobalInvocationID.x;
+  bool live = false, fin = false;
+  Beam b;
+  for (;;) {
+    if (!live && i < count) {
+      b = start_beam(i);
+      i += lanes;
+      live = true;
+    }
+    if (subgroupAll(!live)) break;
+    if (live) {
+      for (;;) {
+        fin = search_step(b);
+        if (fin || subgroupBallotBitCount(subgroupBallot(true)) <= bp.level.w) break;
+      }
+    }
+    if (fin) {
+      finish_beam(b);
+      live = false;
+      fin = false;
+    }
+  }
+#else
   for (uint i = gl_GlobalInvocationID.x; i < count; i += lanes) {
     Beam b = start_beam(i);
     while (!search_step(b)) {}
     finish_beam(b);
   }
+#endif
   if (g_interval_evals > 0u) {
     atomicAdd(counters[kCounterIntervalEvals], g_interval_evals);
     atomicAdd(counters[kCounterLevelEvals + bp.level.x], g_interval_evals);

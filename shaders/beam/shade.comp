@@ -245,6 +245,9 @@ void main() {
   uint q = gl_WorkGroupID.x * (kLocalSide2D * kLocalSide2D) + gl_LocalInvocationIndex;
   if (q >= min(counters[bp.slots.x], bp.grid.w)) return;
   uvec2 entry = queue[bp.queue.x + q];
+  // With one sample per pixel the march queue holds an entry per beam of the
+  // last grid, ~0u where the beam found nothing (see finish_beam in cast.comp).
+  if (entry.x == ~0u) return;
   uvec2 px = uvec2(entry.x % fp.size.x, entry.x / fp.size.x);
   Acc acc = Acc(vec3(0.0), 0.0, uintBitsToFloat(0x7f800000u), vec3(0.0));
 #if BC_SHADE_SPP == 1

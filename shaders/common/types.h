@@ -90,7 +90,8 @@ struct FrameParams {
 struct BeamPass {
   uvec4 level;  // x: level (0 = the first grid), y: beam side in samples,
                 // z: 1 on the first grid (beams come from the tile grid, not a queue),
-                // w: 1 on the last grid (beams are one sample: write the samples buffer)
+                // w: refill threshold: a subgroup starts new beams in its idle lanes
+                //    once at most w lanes still search (0: when none does; cast.comp)
   uvec4 queue;  // x: offset of the input queue, y: offset of the output queue,
                 // z: capacity of the output queue, w: first-grid tiles per row
   uvec4 grid;   // x: first-grid tile count, y, z: sample grid width, height (pixels * side),
