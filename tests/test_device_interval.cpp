@@ -48,6 +48,11 @@ const Case kCases[] = {
     {"abs", "abs(x) - abs(y - z)", 5},
     {"minmax", "min(x, y) - max(y, z) + min(max(x, z), y)", 5},
     {"sphere", "x^2 + y^2 + z^2 - 1", 2},
+    // Against deferred rounding (the fast default for polynomials, see
+    // engine/codegen/interval_emit.cpp): an identity whose terms cancel, so
+    // the result is all rounding error, and a deep product chain.
+    {"cancel", "(x + y)^2 - x^2 - 2*x*y - y^2 + z", 1000},
+    {"deep", "x*y*z*(x + 1)*(y - 1)*(z + 0.5)*(x*y - z)^3 - 0.1", 2},
     {"torus", "(x^2 + y^2 + z^2 + 1 - 0.16)^2 - 4*(x^2 + y^2)", 2},
     {"tangle", "x^4 - 5*x^2 + y^4 - 5*y^2 + z^4 - 5*z^2 + 11.8", 3},
     {"mitchell", "4*(x^4 + (y^2 + z^2)^2) + 17*x^2*(y^2 + z^2) - 20*(x^2 + y^2 + z^2) + 17", 3},
@@ -76,7 +81,7 @@ const Case kCases[] = {
 };
 
 constexpr int kBoxes = 4096;       // per case and widening mode
-constexpr int kPointsPerBox = 8;   // total pairs: 36 cases * 4 modes * 32768 = 4.7M
+constexpr int kPointsPerBox = 8;   // total pairs: 37 cases * 4 modes * 32768 = 4.8M
 static_assert(sizeof(kCases) / sizeof(kCases[0]) * 2 * kBoxes * kPointsPerBox >= 1000000,
               "the suite must check at least 10^6 (box, point) pairs");
 
@@ -234,41 +239,56 @@ INSTANTIATE_TEST_SUITE_P(AllOpsAndSurfaces, DeviceGradientSoundness,
                          });
 
 // Tightness: sound is not enough, the enclosure must be close to the range.
+// With exact widening every op rounds outward by an ulp, so the bounds are
+// within a few ulps of the range. With the fast default, formulas of +, -,
+// * and integer powers defer their rounding to one widening of the result
+// (engine/codegen/interval_emit.cpp), by a few ulps of the formula's
+// magnitude bound M (x^2 on [-1, 2]: 4) rather than of the bound itself.
 struct TightCase {
   const char* formula;
   Box box;
   double lo, hi;  // the exact range over the box
   double slack;   // allowed outward excess, relative to max(1, |bound|)
+  double mag;     // polynomial formulas: M over the box (0: not polynomial)
 };
 
 TEST(DeviceTightness, SimpleRangesAreEnclosedWithinAFewUlps) {
   const double kPi = 3.14159265358979323846;
   const TightCase cases[] = {
-      {"x^2", {{-1, 0, 0}, {2, 0, 0}}, 0.0, 4.0, 1e-6},
-      {"x^3", {{-1, 0, 0}, {2, 0, 0}}, -1.0, 8.0, 1e-6},
-      {"x^4 + y", {{-2, 0, 0}, {1, 0, 0}}, 0.0, 16.0, 1e-6},
-      {"x*x", {{-1, 0, 0}, {2, 0, 0}}, -2.0, 4.0, 1e-6},  // no dependency tracking: [-2,4] is right for x*x
-      {"abs(x)", {{-3, 0, 0}, {2, 0, 0}}, 0.0, 3.0, 1e-7},
-      {"sqrt(x)", {{-1, 0, 0}, {4, 0, 0}}, 0.0, 2.0, 1e-6},
-      {"exp(x)", {{0, 0, 0}, {1, 0, 0}}, 1.0, std::exp(1.0), 1e-6},
-      {"log(x)", {{1, 0, 0}, {8, 0, 0}}, 0.0, std::log(8.0), 1e-6},
-      {"sin(x)", {{0, 0, 0}, {1, 0, 0}}, 0.0, std::sin(1.0), 1e-6},
-      {"sin(x)", {{1, 0, 0}, {2, 0, 0}}, std::sin(1.0), 1.0, 1e-6},
-      {"cos(x)", {{3, 0, 0}, {3.5, 0, 0}}, -1.0, std::cos(3.0) > std::cos(3.5) ? std::cos(3.0) : std::cos(3.5), 1e-6},
-      {"tan(x)", {{0, 0, 0}, {1, 0, 0}}, 0.0, std::tan(1.0), 1e-5},
-      {"atan(x)", {{0, 0, 0}, {1e6, 0, 0}}, 0.0, kPi / 2, 1e-3},
-      {"min(x, y)", {{0, 1, 0}, {2, 3, 0}}, 0.0, 2.0, 0.0},
-      {"1/x", {{1, 0, 0}, {2, 0, 0}}, 0.5, 1.0, 1e-6},
+      {"x^2", {{-1, 0, 0}, {2, 0, 0}}, 0.0, 4.0, 1e-6, 4.0},
+      {"x^3", {{-1, 0, 0}, {2, 0, 0}}, -1.0, 8.0, 1e-6, 8.0},
+      {"x^4 + y", {{-2, 0, 0}, {1, 0, 0}}, 0.0, 16.0, 1e-6, 16.0},
+      {"x*x", {{-1, 0, 0}, {2, 0, 0}}, -2.0, 4.0, 1e-6, 4.0},  // no dependency tracking: [-2,4] is right for x*x
+      {"abs(x)", {{-3, 0, 0}, {2, 0, 0}}, 0.0, 3.0, 1e-7, 0.0},
+      {"sqrt(x)", {{-1, 0, 0}, {4, 0, 0}}, 0.0, 2.0, 1e-6, 0.0},
+      {"exp(x)", {{0, 0, 0}, {1, 0, 0}}, 1.0, std::exp(1.0), 1e-6, 0.0},
+      {"log(x)", {{1, 0, 0}, {8, 0, 0}}, 0.0, std::log(8.0), 1e-6, 0.0},
+      {"sin(x)", {{0, 0, 0}, {1, 0, 0}}, 0.0, std::sin(1.0), 1e-6, 0.0},
+      {"sin(x)", {{1, 0, 0}, {2, 0, 0}}, std::sin(1.0), 1.0, 1e-6, 0.0},
+      {"cos(x)", {{3, 0, 0}, {3.5, 0, 0}}, -1.0, std::cos(3.0) > std::cos(3.5) ? std::cos(3.0) : std::cos(3.5), 1e-6,
+       0.0},
+      {"tan(x)", {{0, 0, 0}, {1, 0, 0}}, 0.0, std::tan(1.0), 1e-5, 0.0},
+      {"atan(x)", {{0, 0, 0}, {1e6, 0, 0}}, 0.0, kPi / 2, 1e-3, 0.0},
+      {"min(x, y)", {{0, 1, 0}, {2, 3, 0}}, 0.0, 2.0, 0.0, 0.0},
+      {"1/x", {{1, 0, 0}, {2, 0, 0}}, 0.5, 1.0, 1e-6, 0.0},
   };
-  for (const TightCase& t : cases) {
-    Expr e = parse(t.formula);
-    DeviceEvaluator ev(test::device(), e, Evaluator::Interval);
-    glm::vec2 r = ev.intervals({t.box})[0];
-    EXPECT_LE(r.x, t.lo) << t.formula;
-    EXPECT_GE(r.y, t.hi) << t.formula;
-    EXPECT_GE(r.x, t.lo - t.slack * std::fmax(1.0, std::fabs(t.lo))) << t.formula << " lower bound too loose";
-    EXPECT_LE(r.y, t.hi + t.slack * std::fmax(1.0, std::fabs(t.hi))) << t.formula << " upper bound too loose";
-  }
+  for (bool exact : {true, false})
+    for (const TightCase& t : cases) {
+      Expr e = parse(t.formula);
+      ShaderOptions so;
+      so.widen_exact = exact;
+      DeviceEvaluator ev(test::device(), e, Evaluator::Interval, so);
+      glm::vec2 r = ev.intervals({t.box})[0];
+      // Deferred: (depth + 2) 2^-23 M, depth <= 16 here: 2^-18 M.
+      double deferred = exact ? 0.0 : std::ldexp(t.mag, -18);
+      const char* mode = exact ? " (exact widening)" : " (fast)";
+      EXPECT_LE(r.x, t.lo) << t.formula << mode;
+      EXPECT_GE(r.y, t.hi) << t.formula << mode;
+      EXPECT_GE(r.x, t.lo - std::fmax(t.slack * std::fmax(1.0, std::fabs(t.lo)), deferred))
+          << t.formula << mode << " lower bound too loose";
+      EXPECT_LE(r.y, t.hi + std::fmax(t.slack * std::fmax(1.0, std::fabs(t.hi)), deferred))
+          << t.formula << mode << " upper bound too loose";
+    }
   test::expect_no_validation();
 }
 

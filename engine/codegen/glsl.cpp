@@ -177,6 +177,7 @@ std::string assemble_shader(const Expr& e, const std::string& pass, const std::v
   std::vector<std::string> iv_ops = ops;
   iv_ops.emplace_back("neg");
   iv_ops.emplace_back("sub");
+  iv_ops.emplace_back("deferred");  // the generated evaluators' deferred-rounding ops
   bool ig = std::find(evaluators.begin(), evaluators.end(), Evaluator::IntervalGradient) != evaluators.end();
   if (ig) {
     for (const std::string& n : library_closure(std::string(embedded::source(lib_of(Evaluator::IntervalGradient))), ops))

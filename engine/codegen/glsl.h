@@ -18,7 +18,10 @@ namespace beamcast {
 enum class Evaluator { Interval, Point, Gradient, IntervalGradient };
 
 struct ShaderOptions {
-  bool widen_exact = false;  // BC_WIDEN_EXACT: exact next-float widening, else the cheaper one
+  // BC_WIDEN_EXACT: every op widened to the exact next float; else polynomial
+  // formulas defer their rounding to one widening of the result and the
+  // other ops use the cheaper per-op widening (shaders/lib/interval.glsl).
+  bool widen_exact = false;
   std::vector<std::pair<std::string, std::string>> defines;
 };
 

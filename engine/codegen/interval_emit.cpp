@@ -25,11 +25,16 @@
 // On Kummer the interval gradient drops from 58 interval products, 58 sums
 // and 8 powers to 23 products (12 of them by constants), 19 sums and 4
 // powers, and the casts that use it run in about half the time.
+// Polynomial formulas then also defer their rounding (see DeferredEmitter
+// below): outside BC_WIDEN_EXACT, the evaluator is emitted twice, the
+// deferred body first.
 #include "codegen/interval_emit.h"
 
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <algorithm>
+#include <vector>
 #include <sstream>
 
 #include "cpu/interval.h"
@@ -144,6 +149,261 @@ class Emitter {
   int next_ = 0;
 };
 
+
+// Deferred rounding. For a formula of +, -, *, positive integer powers and
+// constants (after folding), every end point the interval evaluator
+// computes is a sum-and-product expression of the input end points and
+// float constants, so its float error obeys the classic a priori bound
+// (Higham, "Accuracy and Stability of Numerical Algorithms", 3.1): with
+// unit roundoff u = 2^-24 and a quantity of depth d (the number of
+// roundings that compound into it: d_a + d_b + 1 for a product, max(d_a,
+// d_b) + 1 for a sum, n d_a + n - 1 for a^n), the computed end point is
+// within gamma_d M of the exact one, gamma_d = d u / (1 - d u), where M is
+// the same formula evaluated on magnitudes (|a| + |b| for a +- b, |a| |b|
+// for a b, |a|^n, |c| for a constant, max |end point| for an input). Each
+// quantity's M is computed next to it in float (GLSL variables m*), and
+// only the outputs are widened, by (d + 2) 2^-24 M (room for M's own
+// rounding; the inputs and constants count as depth 1). An output that is
+// provably >= 0 (x^2 + y^2) keeps its lower bound >= 0. Where
+// denormals flush to 0 a result may lose FLT_MIN = 2^-24 * 2^-102 more: every M
+// is kept >= 2^-102 (IV_MAG_FLOOR), so u M covers it. No quantity may
+// overflow, or the bound is void: the generator finds the largest input
+// magnitude T (a power of 2) at which every M stays below 2^100, computed
+// here in double, and the evaluator returns the whole line for a box that
+// reaches past T. Where the formula has other ops, or T < 2^10 (degree ~12
+// and up), the per-op rounding of the library stays.
+// Per op this drops two widenings (two products, sums and comparisons
+// each) for one product or sum on the magnitudes.
+struct DQ {
+  bool known = false;
+  Interval c;       // known: the constant's enclosure
+  std::string var;  // unknown: its vec2
+  std::string mag;  // unknown: its magnitude bound (a float variable)
+  int depth = 1;
+  bool nonneg = false;    // provably >= 0 (an even power, sums and products of such)
+  double mag_at_t = 0.0;  // its magnitude bound when every input is T (in double)
+  static DQ constant(Interval c) {
+    DQ q;
+    q.known = true;
+    q.c = c;
+    q.nonneg = c.lo >= 0.0;
+    q.mag_at_t = std::fmax(std::fabs(c.lo), std::fabs(c.hi));
+    return q;
+  }
+  bool is(double v) const { return known && c.lo == v && c.hi == v; }
+};
+
+struct DG {
+  DQ v, d[3];
+};
+
+class DeferredEmitter {
+ public:
+  DeferredEmitter(std::ostringstream& os, double t) : os_(os), t_(t) {}
+  bool failed = false;   // an op outside the polynomial set on an unknown operand
+  double max_mag = 0.0;  // the largest magnitude bound at input magnitude T
+
+  std::string glsl(const DQ& q) const {
+    if (!q.known) return q.var;
+    return "vec2(" + float_lit(float_down(q.c.lo)) + ", " + float_lit(float_up(q.c.hi)) + ")";
+  }
+  std::string mag(const DQ& q) const {
+    if (!q.known) return q.mag;
+    return float_lit(std::fmax(float_up(q.mag_at_t), std::ldexp(1.0f, -102)));  // at least IV_MAG_FLOOR
+  }
+  DQ input(const char* var, const char* m) {
+    DQ q;
+    q.var = var;
+    q.mag = m;
+    q.mag_at_t = t_;
+    return q;
+  }
+  DQ emit(const std::string& expr, const std::string& mag_expr, int depth, double mag_at_t) {
+    std::string n = std::to_string(next_++);
+    os_ << "  vec2 t" << n << " = " << expr << ";\n  float m" << n << " = " << mag_expr << ";\n";
+    DQ q;
+    q.var = "t" + n;
+    q.mag = "m" + n;
+    q.depth = depth;
+    q.mag_at_t = mag_at_t;
+    max_mag = std::fmax(max_mag, mag_at_t);
+    return q;
+  }
+
+  DQ neg(const DQ& a) {
+    if (a.known) return DQ::constant({-a.c.hi, -a.c.lo});
+    DQ q = a;  // exact: the same magnitude and depth
+    q.var = "i_neg(" + a.var + ")";
+    q.nonneg = false;
+    return q;
+  }
+  DQ add(const DQ& a, const DQ& b, bool subtract = false) {
+    if (b.is(0.0)) return a;
+    if (a.is(0.0)) return subtract ? neg(b) : b;
+    if (a.known && b.known) return DQ::constant(iv::apply(subtract ? Op::Sub : Op::Add, a.c, b.c, 0));
+    DQ q = emit((subtract ? "u_sub(" : "u_add(") + glsl(a) + ", " + glsl(b) + ")", mag(a) + " + " + mag(b),
+                std::max(a.depth, b.depth) + 1, a.mag_at_t + b.mag_at_t);
+    q.nonneg = !subtract && a.nonneg && b.nonneg;
+    return q;
+  }
+  DQ mul(const DQ& a, const DQ& b) {
+    if (a.is(0.0) || b.is(0.0)) return DQ::constant({0.0, 0.0});
+    if (a.known && b.known) return DQ::constant(iv::apply(Op::Mul, a.c, b.c, 0));
+    if (a.known) return scale(b, a.c);
+    if (b.known) return scale(a, b.c);
+    DQ q = emit("u_mul(" + a.var + ", " + b.var + ")", "u_mag_mul(" + a.mag + ", " + b.mag + ")",
+                a.depth + b.depth + 1, a.mag_at_t * b.mag_at_t);
+    q.nonneg = a.nonneg && b.nonneg;
+    return q;
+  }
+  DQ scale(const DQ& v, Interval c) {
+    if (v.known) return DQ::constant(iv::apply(Op::Mul, v.c, c, 0));
+    if (c.lo == 1.0 && c.hi == 1.0) return v;
+    if (c.lo == -1.0 && c.hi == -1.0) return neg(v);
+    DQ k = DQ::constant(c);
+    float lo = float_down(c.lo), hi = float_up(c.hi);
+    std::string e;
+    if (lo > 0.0f || hi < 0.0f) {
+      std::string fn = lo > 0.0f ? "u_mul_pos(" : "u_mul_neg(";
+      e = lo == hi ? fn + v.var + ", " + float_lit(lo) + ")"
+                   : fn + v.var + ", vec2(" + float_lit(lo) + ", " + float_lit(hi) + "))";
+    } else {
+      e = "u_mul(" + v.var + ", " + glsl(k) + ")";
+    }
+    DQ q = emit(e, "u_mag_mul(" + v.mag + ", " + mag(k) + ")", v.depth + k.depth + 1, v.mag_at_t * k.mag_at_t);
+    q.nonneg = v.nonneg && c.lo >= 0.0;
+    return q;
+  }
+  DQ powi(const DQ& a, int n) {
+    if (n == 1) return a;
+    DQ q = emit("u_powi(" + a.var + ", " + std::to_string(n) + ")",
+                "u_mag_pow(" + a.mag + ", " + std::to_string(n) + ")", n * a.depth + n - 1,
+                std::pow(a.mag_at_t, n));
+    q.nonneg = n % 2 == 0 || a.nonneg;
+    return q;
+  }
+  // The output: widened by its error bound (a constant is exact), and
+  // kept >= 0 where it provably is.
+  std::string out(const DQ& q) const {
+    if (q.known) return glsl(q);
+    // gamma_d / (1 - gamma_d) <= (d + 1) u for d < 2000, covering M's own
+    // rounding and the product m c's: (d + 2) u keeps an ulp to spare.
+    std::string w = "u_widen(" + q.var + ", " + q.mag + ", " +
+                    float_lit(static_cast<float>((q.depth + 2) * std::ldexp(1.0, -24))) + ")";
+    return q.nonneg ? "u_nonneg(" + w + ")" : w;
+  }
+
+ private:
+  std::ostringstream& os_;
+  double t_;
+  int next_ = 0;
+};
+
+// Emits the deferred-rounding body for input magnitude bound T (2^log2_t);
+// false if the formula is not polynomial (after folding).
+bool emit_deferred(const Expr& e, bool gradient, int log2_t, std::ostringstream& os, double* max_mag) {
+  DeferredEmitter em(os, std::ldexp(1.0, log2_t));
+  os << "  float mX = u_mag(X), mY = u_mag(Y), mZ = u_mag(Z);\n";
+  std::vector<DG> v(e.nodes.size());
+  std::vector<bool> live(e.nodes.size(), false);
+  live[e.root] = true;
+  for (size_t i = e.nodes.size(); i-- > 0;)
+    if (live[i]) {
+      if (e.nodes[i].a >= 0) live[e.nodes[i].a] = true;
+      if (e.nodes[i].b >= 0) live[e.nodes[i].b] = true;
+    }
+  for (size_t i = 0; i < e.nodes.size(); ++i) {
+    if (!live[i]) continue;
+    const Node& n = e.nodes[i];
+    DG& r = v[i];
+    for (DQ& d : r.d) d = DQ::constant({0.0, 0.0});
+    const DG* a = n.a >= 0 ? &v[n.a] : nullptr;
+    const DG* b = n.b >= 0 ? &v[n.b] : nullptr;
+    switch (n.op) {
+      case Op::Const: r.v = DQ::constant({n.lo, n.hi}); continue;
+      case Op::VarX:
+      case Op::VarY:
+      case Op::VarZ: {
+        int axis = n.op == Op::VarX ? 0 : n.op == Op::VarY ? 1 : 2;
+        r.v = em.input(axis == 0 ? "X" : axis == 1 ? "Y" : "Z", axis == 0 ? "mX" : axis == 1 ? "mY" : "mZ");
+        r.d[axis] = DQ::constant({1.0, 1.0});
+        continue;
+      }
+      default: break;
+    }
+    if (a->v.known && (!b || b->v.known)) {
+      r.v = DQ::constant(iv::apply(n.op, a->v.c, b ? b->v.c : Interval{}, n.n));
+      continue;
+    }
+    switch (n.op) {
+      case Op::Neg:
+        r.v = em.neg(a->v);
+        if (gradient)
+          for (int c = 0; c < 3; ++c) r.d[c] = em.neg(a->d[c]);
+        continue;
+      case Op::Add:
+      case Op::Sub: {
+        bool sub = n.op == Op::Sub;
+        r.v = em.add(a->v, b->v, sub);
+        if (gradient)
+          for (int c = 0; c < 3; ++c) r.d[c] = em.add(a->d[c], b->d[c], sub);
+        continue;
+      }
+      case Op::Mul:
+        r.v = em.mul(a->v, b->v);
+        if (gradient)  // (ab)' = a' b + a b'
+          for (int c = 0; c < 3; ++c) r.d[c] = em.add(em.mul(a->d[c], b->v), em.mul(a->v, b->d[c]));
+        continue;
+      case Op::PowI: {
+        if (n.n < 1) break;
+        r.v = em.powi(a->v, n.n);
+        if (!gradient) continue;
+        // (a^n)' = n a^(n-1) a'
+        double k = static_cast<double>(n.n);
+        DQ dv = n.n == 1 ? DQ::constant({1.0, 1.0}) : em.scale(em.powi(a->v, n.n - 1), {k, k});
+        for (int c = 0; c < 3; ++c) r.d[c] = em.mul(a->d[c], dv);
+        continue;
+      }
+      case Op::Div:
+        if (b->v.known && (b->v.c.lo > 0.0 || b->v.c.hi < 0.0)) {
+          Interval inv = iv::apply(Op::Div, {1.0, 1.0}, b->v.c, 0);
+          r.v = em.scale(a->v, inv);
+          if (gradient)
+            for (int c = 0; c < 3; ++c) r.d[c] = em.scale(a->d[c], inv);
+          continue;
+        }
+        break;
+      default: break;
+    }
+    return false;  // not polynomial
+  }
+  const DG& root = v[e.root];
+  std::string ok = "max(max(mX, mY), mZ) <= " + float_lit(static_cast<float>(std::ldexp(1.0, log2_t)));
+  if (gradient)
+    os << "  if (!(" << ok << ")) return IG(IV_ENTIRE, IV_ENTIRE, IV_ENTIRE, IV_ENTIRE);\n"
+       << "  return IG(" << em.out(root.v) << ", " << em.out(root.d[0]) << ", " << em.out(root.d[1]) << ", "
+       << em.out(root.d[2]) << ");\n";
+  else
+    os << "  return " << ok << " ? " << em.out(root.v) << " : IV_ENTIRE;\n";
+  *max_mag = em.max_mag;
+  return true;
+}
+
+// The deferred body with the largest T that keeps every magnitude bound
+// below 2^100, or "" where deferred rounding does not apply.
+std::string deferred_body(const Expr& e, bool gradient) {
+  int best = -1;
+  std::string body;
+  for (int k = 10; k <= 60; k += 2) {  // T = 2^10 .. 2^60
+    std::ostringstream os;
+    double m = 0.0;
+    if (!emit_deferred(e, gradient, k, os, &m)) return "";
+    if (!(m < std::ldexp(1.0, 100))) break;
+    best = k;
+    body = os.str();
+  }
+  return best < 0 ? "" : body;
+}
 }  // namespace
 
 std::string generate_interval_evaluator(const Expr& e, bool gradient) {
@@ -151,6 +411,10 @@ std::string generate_interval_evaluator(const Expr& e, bool gradient) {
   os << "// Generated from: " << e.formula << "\n"
      << (gradient ? "IG bc_f_interval_gradient" : "vec2 bc_f_interval") << "(vec2 X, vec2 Y, vec2 Z) {\n"
      << "  bc_empty = false;\n";
+  // Deferred rounding where it applies, except with exact widening
+  // (BC_WIDEN_EXACT), which keeps the per-op reference.
+  const std::string deferred = deferred_body(e, gradient);
+  if (!deferred.empty()) os << "#if !BC_WIDEN_EXACT\n" << deferred << "#else\n";
   Emitter em(os);
   std::vector<G> v(e.nodes.size());
   for (size_t i = 0; i < e.nodes.size(); ++i) {
@@ -232,9 +496,11 @@ std::string generate_interval_evaluator(const Expr& e, bool gradient) {
   const G& root = v[e.root];
   if (gradient)
     os << "  return IG(" << em.glsl(root.v) << ", " << em.glsl(root.d[0]) << ", " << em.glsl(root.d[1]) << ", "
-       << em.glsl(root.d[2]) << ");\n}\n";
+       << em.glsl(root.d[2]) << ");\n";
   else
-    os << "  return bc_empty ? IV_EMPTY : " << em.glsl(root.v) << ";\n}\n";
+    os << "  return bc_empty ? IV_EMPTY : " << em.glsl(root.v) << ";\n";
+  if (!deferred.empty()) os << "#endif\n";
+  os << "}\n";
   return os.str();
 }
 

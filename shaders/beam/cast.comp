@@ -59,15 +59,36 @@ vec3 g_lat0, g_lat1;  // k*a*r and k*u (the lateral steps of a ray per unit sx, 
 // depth search.
 struct BeamRays {
   vec2 ax, ay, az, bx, by, bz;
+  vec3 ma, mb;  // the magnitudes of A's and B's coordinates (for ray_box)
 };
+float iv_mag(vec2 a) { return max(abs(a.x), abs(a.y)); }
 BeamRays beam_rays(vec2 SX, vec2 SY) {
   vec3 e = g_eye, f = g_forward, lat0 = g_lat0, lat1 = g_lat1;
   vec2 ox = i_add(i_mul_s(SX, lat0.x), i_mul_s(SY, lat1.x));
   vec2 oy = i_add(i_mul_s(SX, lat0.y), i_mul_s(SY, lat1.y));
   vec2 oz = i_add(i_mul_s(SX, lat0.z), i_mul_s(SY, lat1.z));
+  BeamRays r;
   if (fp.eye.w == 0.0)
-    return BeamRays(vec2(e.x), vec2(e.y), vec2(e.z), i_add(vec2(f.x), ox), i_add(vec2(f.y), oy), i_add(vec2(f.z), oz));
-  return BeamRays(i_add(vec2(e.x), ox), i_add(vec2(e.y), oy), i_add(vec2(e.z), oz), vec2(f.x), vec2(f.y), vec2(f.z));
+    r = BeamRays(vec2(e.x), vec2(e.y), vec2(e.z), i_add(vec2(f.x), ox), i_add(vec2(f.y), oy), i_add(vec2(f.z), oz),
+                 vec3(0.0), vec3(0.0));
+  else
+    r = BeamRays(i_add(vec2(e.x), ox), i_add(vec2(e.y), oy), i_add(vec2(e.z), oz), vec2(f.x), vec2(f.y), vec2(f.z),
+                 vec3(0.0), vec3(0.0));
+  r.ma = vec3(iv_mag(r.ax), iv_mag(r.ay), iv_mag(r.az));
+  r.mb = vec3(iv_mag(r.bx), iv_mag(r.by), iv_mag(r.bz));
+  return r;
+}
+
+// One coordinate of the box of A + w B over w in W (W >= 0), with ma, mb
+// the magnitudes of A's and B's: the end points a + w b in float (two
+// roundings each: within 2^-23 (ma + W.y mb) of exact, and FLT_MIN per
+// flushed product), widened once by twice that and an ulp. It replaced
+// an interval product and sum, each rounded outward (see
+// mean_value_in_beam for what the deferred arithmetic gained).
+vec2 ray_box(vec2 a, vec2 b, float ma, float mb, vec2 W) {
+  float lo = a.x + min(W.x * b.x, W.y * b.x), hi = a.y + max(W.x * b.y, W.y * b.y);
+  float e = (ma + W.y * mb) * (2.0 * IV_EPS) + 2.0 * IV_MINN;
+  return vec2(dnw(lo, 1.0, e), upw(hi, 1.0, e));
 }
 
 vec2 iv_dot(vec2 ax, vec2 ay, vec2 az, vec3 v) {
@@ -106,21 +127,51 @@ BeamCentre beam_centre(vec2 SX, vec2 SY) {
   vec2 dx = i_sub(SX, vec2(m.x)), dy = i_sub(SY, vec2(m.y));
   return BeamCentre(beam_rays(vec2(m.x), vec2(m.y)), max(-dx.x, dx.y), max(-dy.x, dy.y));
 }
-float iv_mag(vec2 a) { return max(abs(a.x), abs(a.y)); }
+// Deferred rounding for the beam's own arithmetic (as the generated
+// evaluators do, engine/codegen/interval_emit.cpp): end points in float,
+// widened once by a bound on their rounding error. Per node of every
+// search this replaced 16 interval products and sums, each rounded
+// outward.
+//
+// The magnitude of the interval dot product of three terms (px, py, pz:
+// each term's enclosure, its end points products in float): 3 products
+// and 2 sums per bound, each off by at most half an ulp of s (the sum of
+// the terms' magnitudes), and FLT_MIN per op where tiny products flush to 0.
+float mag_of_dot(vec2 px, vec2 py, vec2 pz) {
+  vec2 ax = abs(px), ay = abs(py), az = abs(pz);
+  float s = max(ax.x, ax.y) + max(ay.x, ay.y) + max(az.x, az.y);
+  float lo = min(px.x, px.y) + min(py.x, py.y) + min(pz.x, pz.y);
+  float hi = max(px.x, px.y) + max(py.x, py.y) + max(pz.x, pz.y);
+  return max(-lo, hi) + (s * (4.0 * IV_EPS) + 8.0 * IV_MINN);
+}
+// A term's enclosure: an interval times a float, and two intervals.
+vec2 prod_s(vec2 a, float b) {
+  vec2 p = a * b;
+  return vec2(min(p.x, p.y), max(p.x, p.y));
+}
+vec2 prod_i(vec2 a, vec2 b) {
+  vec4 p = a.xxyy * b.xyxy;
+  return vec2(min(min(p.x, p.y), min(p.z, p.w)), max(max(p.x, p.y), max(p.z, p.w)));
+}
 vec2 mean_value_in_beam(vec2 W, BeamRays br, BeamCentre c, IG g) {
-  float gr = iv_mag(iv_dot(g.x, g.y, g.z, g_lat0)), gu = iv_mag(iv_dot(g.x, g.y, g.z, g_lat1));
-  float dw = iv_mag(iv_dot2(g.x, g.y, g.z, br.bx, br.by, br.bz));
+  // An unbounded derivative: no form (and no 0 * inf in the products below).
+  if (!(max(max(iv_mag(g.x), iv_mag(g.y)), iv_mag(g.z)) < IV_INF)) return IV_ENTIRE;
+  vec3 l0 = g_lat0, l1 = g_lat1;
+  float gr = mag_of_dot(prod_s(g.x, l0.x), prod_s(g.y, l0.y), prod_s(g.z, l0.z));
+  float gu = mag_of_dot(prod_s(g.x, l1.x), prod_s(g.y, l1.y), prod_s(g.z, l1.z));
+  float dw = mag_of_dot(prod_i(g.x, br.bx), prod_i(g.y, br.by), prod_i(g.z, br.bz));
   float mw = 0.5 * (W.x + W.y);
-  vec2 ow = i_sub(W, vec2(mw));
-  float hw = max(-ow.x, ow.y), sw = fp.eye.w == 0.0 ? iv_mag(W) : 1.0;
+  // W >= 0 (see piece_may_hold_surface); W.y - mw is exact (Sterbenz).
+  float hw = upw(max(mw - W.x, W.y - mw), 1.0, 0.0), sw = fp.eye.w == 0.0 ? W.y : 1.0;
   // 4 roundings at most on the longest chain (sw * hx, * gr, two sums), each
   // within half an ulp: 16 ulps more, and FLT_MIN per op where products
   // of tiny values flush to 0, bound the rest.
   float r = upw(dw * hw + gr * (sw * c.hx) + gu * (sw * c.hy), 16.0, 8.0 * IV_MINN);
   if (isnan(r)) r = IV_INF;  // an unbounded derivative (inf * 0 cannot occur: every h > 0)
   // A tiny box around P^-1(m).
-  vec2 gm = bc_f_interval(i_add(c.mr.ax, i_mul_s(c.mr.bx, mw)), i_add(c.mr.ay, i_mul_s(c.mr.by, mw)),
-                          i_add(c.mr.az, i_mul_s(c.mr.bz, mw)));
+  vec2 gm = bc_f_interval(ray_box(c.mr.ax, c.mr.bx, c.mr.ma.x, c.mr.mb.x, vec2(mw)),
+                          ray_box(c.mr.ay, c.mr.by, c.mr.ma.y, c.mr.mb.y, vec2(mw)),
+                          ray_box(c.mr.az, c.mr.bz, c.mr.ma.z, c.mr.mb.z, vec2(mw)));
   if (iv_is_empty(gm)) return IV_ENTIRE;
   return vec2(dn(gm.x - r), up(gm.y + r));
 }
@@ -129,7 +180,9 @@ vec2 mean_value_in_beam(vec2 W, BeamRays br, BeamCentre c, IG g) {
 // Whether the frustum piece of normalised rectangle SX x SY and depths W may
 // hold surface: it meets the scene box and F's enclosure there holds 0.
 bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
-  vec2 X = i_add(br.ax, i_mul(W, br.bx)), Y = i_add(br.ay, i_mul(W, br.by)), Z = i_add(br.az, i_mul(W, br.bz));
+  W.x = max(W.x, 0.0);  // depths are >= near >= 0 (W.x is rounded down from one)
+  vec2 X = ray_box(br.ax, br.bx, br.ma.x, br.mb.x, W), Y = ray_box(br.ay, br.by, br.ma.y, br.mb.y, W),
+       Z = ray_box(br.az, br.bz, br.ma.z, br.mb.z, W);
 #if BC_CAST_MEAN_VALUE
   vec2 X0 = X, Y0 = Y, Z0 = Z;  // the whole piece's box, for the mean-value form
 #endif

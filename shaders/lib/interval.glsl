@@ -6,6 +6,13 @@
 //  - add, sub, mul: correctly rounded in Vulkan, so one step suffices. Two
 //    widenings exist (BC_WIDEN_EXACT picks): the exact next float (bit step),
 //    or the cheaper v -/+ (|v|*2^-23 + FLT_MIN), which is at least one ulp of v.
+//    By default (not BC_WIDEN_EXACT) formulas of +, -, *, integer powers and
+//    constants skip the per-op widening altogether: the generated evaluator
+//    computes the end points in round-to-nearest (u_* below), tracks a bound
+//    on every quantity's magnitude, and widens its result once by the a
+//    priori rounding error that bound allows (engine/codegen/interval_emit.cpp).
+//    Measured at 512^2 (lavapipe, same A/B run): frames 12-17% faster for
+//    both beam and ray (Kummer beam 37.2 -> 30.7 ms, ray 112.5 -> 94.9).
 //  - div 2.5 ulp, sqrt (= 1/inversesqrt) ~4.5 ulp, exp 3+2|x| ulp, log 3 ulp or
 //    2^-21 absolute on [0.5, 2], atan 4096 ulp: the Vulkan specification's
 //    bounds ("Precision and Operation of SPIR-V Instructions"), each widened
@@ -101,6 +108,59 @@ vec2 i_mul_s(vec2 a, float s) {
   float p0 = iv_prod(a.x, s), p1 = iv_prod(a.y, s);
   return vec2(dn(min(p0, p1)), up(max(p0, p1)));
 }
+
+//@section deferred
+// Deferred rounding (engine/codegen/interval_emit.cpp), for formulas of
+// +, -, *, integer powers and constants: the end points of add, sub, mul
+// and powi in float's round-to-nearest, without widening each; the
+// generated code tracks a bound on the magnitude of every quantity (u_*
+// callers) and widens the result once by the rounding error that bound
+// allows (u_widen). The end points are chosen as i_* chooses them, so the
+// result differs from exact interval arithmetic on the same end points only
+// by rounding.
+#define IV_MAG_FLOOR uintBitsToFloat(0x0c800000u)  // 2^-102 = FLT_MIN / 2^-24: see interval_emit.cpp
+vec2 u_add(vec2 a, vec2 b) { return a + b; }
+vec2 u_sub(vec2 a, vec2 b) { return vec2(a.x - b.y, a.y - b.x); }
+vec2 u_mul(vec2 a, vec2 b) {
+  vec4 p = a.xxyy * b.xyxy;
+  return vec2(min(min(p.x, p.y), min(p.z, p.w)), max(max(p.x, p.y), max(p.z, p.w)));
+}
+vec2 u_mul_pos(vec2 a, float c) { return a * c; }
+vec2 u_mul_neg(vec2 a, float c) { return a.yx * c; }
+vec2 u_mul_pos(vec2 a, vec2 c) { return vec2(min(a.x * c.x, a.x * c.y), max(a.y * c.x, a.y * c.y)); }
+vec2 u_mul_neg(vec2 a, vec2 c) { return vec2(min(a.y * c.x, a.y * c.y), max(a.x * c.x, a.x * c.y)); }
+float u_pow(float v, int n) {  // v^n by n - 1 products (n >= 1)
+  float r = v;
+  for (int i = 1; i < n; ++i) r *= v;
+  return r;
+}
+// a^n, n >= 1: even powers from the magnitudes (0 where a straddles 0),
+// odd ones end point by end point (monotone).
+vec2 u_powi(vec2 a, int n) {
+  if ((n & 1) == 1) return vec2(u_pow(a.x, n), u_pow(a.y, n));
+  float lo = (a.x <= 0.0 && a.y >= 0.0) ? 0.0 : min(abs(a.x), abs(a.y));
+  return vec2(u_pow(lo, n), u_pow(max(abs(a.x), abs(a.y)), n));
+}
+// The magnitude bound of a product and of a power: never below
+// IV_MAG_FLOOR, so a result that flushes to 0 stays within the bound.
+float u_mag_mul(float ma, float mb) { return ma * mb + IV_MAG_FLOOR; }
+float u_mag_pow(float m, int n) {
+  float r = m;
+  for (int i = 1; i < n; ++i) r = r * m + IV_MAG_FLOOR;
+  return r;
+}
+// The magnitude bound of an input end point pair.
+float u_mag(vec2 a) { return max(max(abs(a.x), abs(a.y)), IV_MAG_FLOOR); }
+// v widened by c times its magnitude bound m (c: the generator's error
+// factor for v's depth), each end point moved by one more ulp for the
+// widening's own rounding.
+vec2 u_widen(vec2 v, float m, float c) {
+  float w = m * c;
+  return vec2(dnw(v.x, 1.0, w), upw(v.y, 1.0, w));
+}
+// A quantity the generator proved >= 0 (an even power, sums and products
+// of such): its lower bound no lower than 0.
+vec2 u_nonneg(vec2 v) { return vec2(max(v.x, 0.0), v.y); }
 
 //@section div needs mul
 // Vulkan bounds division by 2.5 ulp for |divisor| in [2^-126, 2^126]. Divisor
