@@ -170,8 +170,12 @@ class Emitter {
 // overflow, or the bound is void: the generator finds the largest input
 // magnitude T (a power of 2) at which every M stays below 2^100, computed
 // here in double, and the evaluator returns the whole line for a box that
-// reaches past T. Where the formula has other ops, or T < 2^10 (degree ~12
-// and up), the per-op rounding of the library stays.
+// reaches past T. sqrt, exp, sin, cos, atan, abs, min and max (bounded for
+// bounded arguments) run as the library's per-op rounded ops on widened
+// arguments, and their results enter as new inputs (depth 1, their
+// magnitudes checked against T too). Where the formula has other ops
+// (poles, logarithms: infinite bounds would fail the guard), or T < 2^10
+// (degree ~12 and up), the per-op rounding of the library stays.
 // Per op this drops two widenings (two products, sums and comparisons
 // each) for one product or sum on the magnitudes.
 struct DQ {
@@ -181,6 +185,7 @@ struct DQ {
   std::string mag;  // unknown: its magnitude bound (a float variable)
   int depth = 1;
   bool nonneg = false;    // provably >= 0 (an even power, sums and products of such)
+  bool exact = false;     // an input or a library result as it is: a sound enclosure, no rounding to widen
   double mag_at_t = 0.0;  // its magnitude bound when every input is T (in double)
   static DQ constant(Interval c) {
     DQ q;
@@ -216,6 +221,7 @@ class DeferredEmitter {
     q.var = var;
     q.mag = m;
     q.mag_at_t = t_;
+    q.exact = true;
     return q;
   }
   DQ emit(const std::string& expr, const std::string& mag_expr, int depth, double mag_at_t) {
@@ -232,7 +238,7 @@ class DeferredEmitter {
 
   DQ neg(const DQ& a) {
     if (a.known) return DQ::constant({-a.c.hi, -a.c.lo});
-    DQ q = a;  // exact: the same magnitude and depth
+    DQ q = a;  // no rounding: the same magnitude, depth and exactness
     q.var = "i_neg(" + a.var + ")";
     q.nonneg = false;
     return q;
@@ -282,10 +288,39 @@ class DeferredEmitter {
     q.nonneg = n % 2 == 0 || a.nonneg;
     return q;
   }
+  // The result of a library op (rounded outward per op): a new input of
+  // the deferred arithmetic, depth 1, whose magnitude the guard checks too.
+  DQ library_result(const std::string& expr) {
+    std::string n = std::to_string(next_++);
+    os_ << "  vec2 t" << n << " = " << expr << ";\n  float m" << n << " = u_mag(t" << n << ");\n";
+    guard_.push_back("m" + n);
+    DQ q;
+    q.var = "t" + n;
+    q.mag = "m" + n;
+    q.mag_at_t = t_;
+    q.exact = true;
+    return q;
+  }
+  std::string emit_ig(const std::string& expr) {
+    std::string name = "g" + std::to_string(next_++);
+    os_ << "  IG " << name << " = " << expr << ";\n";
+    return name;
+  }
+  std::string pack_out(const DG& g) const {
+    return "IG(" + out(g.v) + ", " + out(g.d[0]) + ", " + out(g.d[1]) + ", " + out(g.d[2]) + ")";
+  }
+  // Every input and library result is at most T in magnitude.
+  std::string guard() const {
+    std::string g = "max(max(mX, mY), mZ)";
+    for (const std::string& m : guard_) g = "max(" + g + ", " + m + ")";
+    return g + " <= " + float_lit(static_cast<float>(t_));
+  }
+
   // The output: widened by its error bound (a constant is exact), and
   // kept >= 0 where it provably is.
   std::string out(const DQ& q) const {
     if (q.known) return glsl(q);
+    if (q.exact) return q.var;
     // gamma_d / (1 - gamma_d) <= (d + 1) u for d < 2000, covering M's own
     // rounding and the product m c's: (d + 2) u keeps an ulp to spare.
     std::string w = "u_widen(" + q.var + ", " + q.mag + ", " +
@@ -297,10 +332,30 @@ class DeferredEmitter {
   std::ostringstream& os_;
   double t_;
   int next_ = 0;
+  std::vector<std::string> guard_;
 };
 
+// Library ops the deferred arithmetic takes as new inputs: bounded for
+// bounded arguments, so the magnitude guard stays meaningful. (Poles and
+// logarithms give infinite bounds, which would fail the guard and lose the
+// per-op code's half-bounded answers such as [1, inf]: those formulas keep
+// the per-op rounding.)
+bool deferrable_library_op(Op op) {
+  switch (op) {
+    case Op::Sqrt:
+    case Op::Exp:
+    case Op::Sin:
+    case Op::Cos:
+    case Op::Atan:
+    case Op::Abs:
+    case Op::Min:
+    case Op::Max: return true;
+    default: return false;
+  }
+}
+
 // Emits the deferred-rounding body for input magnitude bound T (2^log2_t);
-// false if the formula is not polynomial (after folding).
+// false if the formula has ops deferred rounding does not take.
 bool emit_deferred(const Expr& e, bool gradient, int log2_t, std::ostringstream& os, double* max_mag) {
   DeferredEmitter em(os, std::ldexp(1.0, log2_t));
   os << "  float mX = u_mag(X), mY = u_mag(Y), mZ = u_mag(Z);\n";
@@ -375,16 +430,28 @@ bool emit_deferred(const Expr& e, bool gradient, int log2_t, std::ostringstream&
         break;
       default: break;
     }
-    return false;  // not polynomial
+    // Another op: the library's, per-op rounded, on the widened arguments;
+    // its result is a new input (and its magnitude goes into the guard).
+    if (!deferrable_library_op(n.op)) return false;
+    std::string name(info(n.op).name);
+    if (!gradient) {
+      r.v = em.library_result("i_" + name + "(" + em.out(a->v) + (b ? ", " + em.out(b->v) : "") + ")");
+      continue;
+    }
+    std::string g = em.emit_ig("ig_" + name + "(" + em.pack_out(*a) + (b ? ", " + em.pack_out(*b) : "") + ")");
+    r.v = em.library_result(g + ".v");
+    for (int c = 0; c < 3; ++c)
+      if (!(a->d[c].is(0.0) && (!b || b->d[c].is(0.0)))) r.d[c] = em.library_result(g + "." + "xyz"[c]);
   }
   const DG& root = v[e.root];
-  std::string ok = "max(max(mX, mY), mZ) <= " + float_lit(static_cast<float>(std::ldexp(1.0, log2_t)));
+  const std::string ok = em.guard();
+  // (bc_empty: a library op's argument was wholly outside its domain.)
   if (gradient)
     os << "  if (!(" << ok << ")) return IG(IV_ENTIRE, IV_ENTIRE, IV_ENTIRE, IV_ENTIRE);\n"
        << "  return IG(" << em.out(root.v) << ", " << em.out(root.d[0]) << ", " << em.out(root.d[1]) << ", "
        << em.out(root.d[2]) << ");\n";
   else
-    os << "  return " << ok << " ? " << em.out(root.v) << " : IV_ENTIRE;\n";
+    os << "  return bc_empty ? IV_EMPTY : " << ok << " ? " << em.out(root.v) << " : IV_ENTIRE;\n";
   *max_mag = em.max_mag;
   return true;
 }

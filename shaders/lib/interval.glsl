@@ -7,7 +7,8 @@
 //    widenings exist (BC_WIDEN_EXACT picks): the exact next float (bit step),
 //    or the cheaper v -/+ (|v|*2^-23 + FLT_MIN), which is at least one ulp of v.
 //    By default (not BC_WIDEN_EXACT) formulas of +, -, *, integer powers and
-//    constants skip the per-op widening altogether: the generated evaluator
+//    constants (and of sqrt, exp, sin, cos, atan, abs, min, max, which stay
+//    per-op) skip the per-op widening altogether: the generated evaluator
 //    computes the end points in round-to-nearest (u_* below), tracks a bound
 //    on every quantity's magnitude, and widens its result once by the a
 //    priori rounding error that bound allows (engine/codegen/interval_emit.cpp).
