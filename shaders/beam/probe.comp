@@ -100,8 +100,8 @@ void main() {
   float root = settled && inside ? refine_sign_change(o, d, br.x, br.y, br.z, br.w) : -1.0;
   if (settled && inside) samples[cell.y * bp.grid.y + cell.x] = vec2(root, -1.0);
   // One sample per pixel: the settled pixels go to shading's hits queue
-  // (see queue_pixel_to_march) with their root, so the hits pass reads no
-  // sample; one atomic per subgroup.
+  // (see shaders/common/beam_samples.glsl) with their root, so the hits
+  // pass reads no sample; one atomic per subgroup.
   uvec4 to_hits = subgroupBallot(settled && inside && bp.work.w != 0u);
   uint n_hits = subgroupBallotBitCount(to_hits), hits0 = 0u;
   if (subgroupElect() && n_hits > 0u) hits0 = atomicAdd(counters[kCounterQueue + kShadeSlot], n_hits);
