@@ -279,6 +279,13 @@ void main() {
     pieces[k] = samples[sample_xy.y * (fp.size.x * s) + sample_xy.x];
     ts[k] = -1.0;
     if (!is_cast_piece(pieces[k])) continue;
+    if (s == 1u) {
+      // The march pass queued the pixel because its one sample's march found
+      // nothing: no need to march again (Barth, Kummer 512^2: the pass took
+      // 0.2-0.3 ms less, the same frames).
+      need = 1u;
+      continue;
+    }
     vec3 o, d;
     make_ray(vec2(px) + sample_offset(k, s), o, d);
     bool more;
