@@ -136,14 +136,17 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
                                      {3, 1, &shade_hits_[0], "shade hits"},
                                      {3, 2, &shade_hits_[1], "shade hits"},
                                      {1, 0, &shade_march_, "shade march"},
-                                     {2, 0, &shade_search_, "shade search"}};
+                                     {2, 0, &shade_search_, "shade search"},
+                                     {5, 1, &shade_search_refill_, "shade search"}};
   for (const ShadeBuild& b : shade_builds) {
+    if (b.pass == 5 && !ctx.subgroup_ballot()) continue;  // its refills need subgroup ballots
     ShaderOptions sso = so;
     sso.defines.emplace_back("BC_SHADE_PASS", std::to_string(b.pass));
     sso.defines.emplace_back("BC_SHADE_SPP", std::to_string(b.spp));
-    sso.defines.emplace_back("BC_RAY_MEAN_VALUE", b.pass == 2 ? "1" : "0");
+    const bool search = b.pass == 2 || b.pass == 5;
+    sso.defines.emplace_back("BC_RAY_MEAN_VALUE", search ? "1" : "0");
     std::vector<Evaluator> evs = {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient};
-    if (b.pass == 2) evs.push_back(Evaluator::IntervalGradient);
+    if (search) evs.push_back(Evaluator::IntervalGradient);
     *b.kernel = build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS}, b.name, sso);
   }
   // Per grid, then per probed grid's cast queue.
@@ -215,8 +218,8 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     args_kernel_->bind({&counters, args_.get()});
     if (probe_) probe_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     for (vk::Kernel* k : {shade_pixels_.get(), shade_clear_.get(), shade_hits_[0].get(), shade_hits_[1].get(), shade_march_.get(),
-                          shade_search_.get()})
-      k->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});
+                          shade_search_.get(), shade_search_refill_.get()})
+      if (k) k->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});
     bound_params_ = &params;
     bound_pixels_ = &pixels;
     bound_counters_ = &counters;
@@ -322,10 +325,15 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   sp.queue = glm::uvec4(shading + pixel_count, capacity, capacity, 0);
   sp.slots = glm::uvec4(march_slot, gpu::kCounterQueue + gpu::kSearchSlot, 0, 0);
   rec.dispatch_indirect(*shade_march_, *args_, gpu::kMarchSlot * sizeof(glm::uvec4), &sp, "shade march");
-  args_pass(gpu::kCounterQueue + gpu::kSearchSlot, gpu::kSearchSlot, 0, capacity, 0);
+  // With one sample per pixel (and subgroup ballots) the search pass runs in
+  // persistent invocations that refill (shade.comp's pass 5), as the casts.
+  const bool refill_search = spp == 1 && shade_search_refill_;
+  args_pass(gpu::kCounterQueue + gpu::kSearchSlot, gpu::kSearchSlot, 0, capacity, refill_search ? cast_groups_ : 0);
   sp.queue = glm::uvec4(capacity, 0, 0, 0);  // the last pass defers nothing
   sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kSearchSlot, 0, 0, 0);
-  rec.dispatch_indirect(*shade_search_, *args_, gpu::kSearchSlot * sizeof(glm::uvec4), &sp, "shade search");
+  if (refill_search) sp.level.w = refill_lanes_;
+  rec.dispatch_indirect(refill_search ? *shade_search_refill_ : *shade_search_, *args_, gpu::kSearchSlot * sizeof(glm::uvec4),
+                        &sp, "shade search");
 }
 
 std::vector<uint64_t> BeamScheduler::beams_per_level(const uint32_t* counters) const {

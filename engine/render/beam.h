@@ -90,6 +90,7 @@ class BeamScheduler {
   // sample per pixel, only the background), the hits at the probe's roots
   // (at 1 and 2 samples per pixel side), the march, the interval search.
   std::unique_ptr<vk::Kernel> shade_pixels_, shade_clear_, shade_hits_[2], shade_march_, shade_search_;
+  std::unique_ptr<vk::Kernel> shade_search_refill_;  // one sample per pixel, refilling (needs subgroup ballots)
   std::unique_ptr<vk::Buffer> queue_, samples_, args_;
   // The work map: one cell per beam of each grid, one per sample for the
   // probe, then 2 per pixel for shading.

@@ -40,6 +40,10 @@
 // (Passes 1 and 2, over a few thousand pixels, gained nothing at 1 bpp:
 // BC_SHADE_SPP 0, loops. Pass 0 runs only with 2 samples per side, and is
 // built for it.)
+#if BC_SHADE_PASS == 5
+#extension GL_KHR_shader_subgroup_ballot : require
+#extension GL_KHR_shader_subgroup_vote : require
+#endif
 layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
 layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
 // The camera's fields, read from a storage buffer copy (see FrameParams).
@@ -103,7 +107,7 @@ struct Acc {
   vec3 nmin;
 };
 
-#if BC_SHADE_PASS == 1 || BC_SHADE_PASS == 2
+#if BC_SHADE_PASS == 1 || BC_SHADE_PASS == 2 || BC_SHADE_PASS == 5
 // The part of a cast piece's centre ray o + t d to look at: from the piece's
 // near end through a window of fp.beam.y piece lengths past it (c), and the
 // ray's exit from the box (t1). False if the ray misses the box.
@@ -236,6 +240,71 @@ void main() {
     // (A full queue, which cannot happen, leaves a hit pixel flat: the surface colour, covered.)
     pixels[px.y * fp.size.x + px.x] = hit ? Pixel(vec4(fp.color.xyz, 1.0), vec4(0.0, 0.0, 0.0, 1.0)) : background_pixel();
   flush_work(px);
+}
+#elif BC_SHADE_PASS == 5
+// Pass 5, the search pass with one sample per pixel: the searches of pass 2
+// (search_depth: the window, then on to the box's far side), each pixel's
+// a state its lane steps (RaySearch, shaders/common/ray_search.glsl), in
+// persistent invocations that refill as the casts do (cast.comp's main):
+// once at most bp.level.w lanes still search, the idle ones take their next
+// pixel or go on to their far search. One invocation per pixel left 53-61%
+// of the lanes' search steps idle (Barth, Kummer 512^2): searches differ in
+// length by tens of nodes, and most go on to the far search.
+void main() {
+  load_camera();
+  uint count = min(counters[bp.slots.x], bp.grid.w);
+  uint lanes = gl_NumWorkGroups.x * (kLocalSide2D * kLocalSide2D);
+  uint i = gl_WorkGroupID.x * (kLocalSide2D * kLocalSide2D) + gl_LocalInvocationIndex;
+  bool live = false, fin = false;
+  RaySearch srch;
+  uvec2 px = uvec2(0u);
+  vec2 piece = vec2(0.0);
+  float c = 0.0, t1 = 0.0;
+  bool far = false;
+  uint iv0 = 0u, pt0 = 0u;  // this invocation's evaluation counts when the pixel started
+  for (;;) {
+    if (!live && i < count) {
+      uint pixel = queue[bp.queue.x + i].x;
+      i += lanes;
+      px = uvec2(pixel % fp.size.x, pixel / fp.size.x);
+      piece = samples[pixel];
+      vec3 o, d;
+      make_ray(vec2(px) + 0.5, o, d);
+      float a;
+      piece_window(o, d, piece, a, c, t1);  // not empty: the march pass queued the pixel
+      srch = search_begin(o, d, a, c);
+      far = false;
+      iv0 = g_interval_evals;
+      pt0 = g_point_evals;
+      live = true;
+    }
+    if (subgroupAll(!live)) break;
+    if (live) {
+      for (;;) {
+        fin = search_step(srch);
+        if (fin || subgroupBallotBitCount(subgroupBallot(true)) <= bp.level.w) break;
+      }
+    }
+    if (fin) {
+      fin = false;
+      float t = search_end(srch);
+      if (t < 0.0 && !far && c < t1) {  // nothing in the window: on to the far side
+        srch = search_begin(srch.o, srch.d, c, t1);
+        far = true;
+        continue;
+      }
+      Acc acc = Acc(vec3(0.0), 0.0, uintBitsToFloat(0x7f800000u), vec3(0.0));
+      shade_sample(srch.o, srch.d, piece, t, acc);
+      pixels[px.y * fp.size.x + px.x] = Pixel(vec4(acc.rgb, acc.hits), vec4(acc.zmin, acc.nmin));
+      if (bp.work.x == 1u) {
+        uint k = bp.work.y + px.y * fp.size.x + px.x;
+        work[k] += g_interval_evals - iv0;
+        work[k + fp.size.x * fp.size.y] += g_point_evals - pt0;
+      }
+      live = false;
+    }
+  }
+  flush_counters();
 }
 #else
 // Passes 3 (hits), 1 (march) and 2 (search): one pixel of the queue at

@@ -49,65 +49,85 @@ vec2 f_on_segment(vec3 o, vec3 d, vec2 t) {
 #endif
 }
 
+// The depth-first search of one segment, as a state a caller can step
+// (search() runs it to the end; the beam caster's search pass interleaves
+// many, see shaders/beam/shade.comp). Over: `refine` (a bracket of a sign
+// change to refine after the loop: inside it, lavapipe ran both
+// refinements' code at every node) or `found` (a candidate, or -1).
+// Measured with shading's search pass and march (512^2, the same frames):
+// refining after the loop took Kummer 6.6 -> 5.6 and 1.1 -> 0.8 ms, Barth
+// 7.6 -> 6.6 and 1.1 -> 0.9 ms.
+struct RaySearch {
+  vec3 o, d;
+  float t0, span;
+  uint n, iter;
+  float candidate;        // first leaf that kept 0 without a sign change
+  float last_t, last_f;   // end of the last candidate leaf, F there
+  vec4 bracket;           // (ta, tb, F(ta), F(tb))
+  bool refine;
+  float found;
+};
+
+RaySearch search_begin(vec3 o, vec3 d, float t0, float t1) {
+  return RaySearch(o, d, t0, t1 - t0, 1u, 0u, -1.0, 0.0, 0.0, vec4(0.0), false, -1.0);
+}
+
+// One node; true when the search is over.
+bool search_step(inout RaySearch s) {
+  uint level = uint(findMSB(s.n));
+  float w = s.span * exp2(-float(level));
+  float ta = s.t0 + float(s.n - (1u << level)) * w, tb = ta + w;
+  if (s.iter++ >= uint(fp.tol.y)) {  // out of budget: undecided, conservatively a hit
+    g_undecided++;
+    s.found = s.candidate >= 0.0 ? s.candidate : ta;
+    return true;
+  }
+  vec2 f = f_on_segment(s.o, s.d, vec2(ta, tb));
+  if (!iv_is_empty(f) && iv_has_zero(f)) {
+    if (w > fp.tol.x * max(ta, 0.0) && level < kMaxSearchLevel) {
+      s.n = 2u * s.n;  // descend, nearer half first
+      return false;
+    }
+    if (s.candidate >= 0.0 && ta > s.last_t + kCandidateWindow * w) {
+      s.found = s.candidate;
+      return true;
+    }
+    // Leaf: a root where F changes sign. The sign is also compared with
+    // the last candidate's end, in case rounding hid the change inside
+    // that leaf.
+    float fa = f_at(s.o, s.d, ta), fb = f_at(s.o, s.d, tb);
+    s.refine = s.candidate >= 0.0 && s.last_f * fa <= 0.0;
+    if (s.refine) {
+      s.bracket = vec4(s.last_t, ta, s.last_f, fa);
+      return true;
+    }
+    s.refine = fa * fb <= 0.0;
+    if (s.refine) {
+      s.bracket = vec4(ta, tb, fa, fb);
+      return true;
+    }
+    if (s.candidate < 0.0) s.candidate = 0.5 * (ta + tb);
+    s.last_t = tb;
+    s.last_f = fb;
+  }
+  s.n = (s.n >> uint(findLSB(~s.n))) + 1u;  // strip trailing 1-bits, add one
+  if (s.n == 1u) {  // carried past the root: searched it all
+    s.found = s.candidate;
+    return true;
+  }
+  return false;
+}
+
+// The search's answer: its bracket refined to float resolution, or `found`.
+float search_end(RaySearch s) {
+  return s.refine ? refine_sign_change(s.o, s.d, s.bracket.x, s.bracket.y, s.bracket.z, s.bracket.w) : s.found;
+}
+
 // First t in [t0, t1] where the surface is (or may be), or -1. A segment
 // no longer than fp.tol.x * t is a leaf; a leaf's sign change is refined to
 // float resolution.
 float search(vec3 o, vec3 d, float t0, float t1) {
-  float span = t1 - t0;
-  uint n = 1u;
-  uint budget = uint(fp.tol.y);
-  float candidate = -1.0;  // first leaf that kept 0 without a sign change
-  float last_t = 0.0, last_f = 0.0;  // end of the last candidate leaf, F there
-  // The search ends with a bracket of a sign change to refine (after the
-  // loop: inside it, lavapipe ran both refinements' code at every node) or
-  // with `found` (a candidate, or -1). Measured with shading's search pass
-  // and march (512^2, the same frames): Kummer 6.6 -> 5.6 and 1.1 -> 0.8 ms,
-  // Barth 7.6 -> 6.6 and 1.1 -> 0.9 ms.
-  vec4 bracket = vec4(0.0);  // (ta, tb, F(ta), F(tb))
-  bool refine = false;
-  float found = -1.0;
-  for (uint iter = 0u;; ++iter) {
-    uint level = uint(findMSB(n));
-    float w = span * exp2(-float(level));
-    float ta = t0 + float(n - (1u << level)) * w, tb = ta + w;
-    if (iter >= budget) {  // out of budget: undecided, conservatively a hit
-      g_undecided++;
-      found = candidate >= 0.0 ? candidate : ta;
-      break;
-    }
-    vec2 f = f_on_segment(o, d, vec2(ta, tb));
-    if (!iv_is_empty(f) && iv_has_zero(f)) {
-      if (w > fp.tol.x * max(ta, 0.0) && level < kMaxSearchLevel) {
-        n = 2u * n;  // descend, nearer half first
-        continue;
-      }
-      if (candidate >= 0.0 && ta > last_t + kCandidateWindow * w) {
-        found = candidate;
-        break;
-      }
-      // Leaf: a root where F changes sign. The sign is also compared with
-      // the last candidate's end, in case rounding hid the change inside
-      // that leaf.
-      float fa = f_at(o, d, ta), fb = f_at(o, d, tb);
-      refine = candidate >= 0.0 && last_f * fa <= 0.0;
-      if (refine) {
-        bracket = vec4(last_t, ta, last_f, fa);
-        break;
-      }
-      refine = fa * fb <= 0.0;
-      if (refine) {
-        bracket = vec4(ta, tb, fa, fb);
-        break;
-      }
-      if (candidate < 0.0) candidate = 0.5 * (ta + tb);
-      last_t = tb;
-      last_f = fb;
-    }
-    n = (n >> uint(findLSB(~n))) + 1u;  // strip trailing 1-bits, add one
-    if (n == 1u) {  // carried past the root: searched it all
-      found = candidate;
-      break;
-    }
-  }
-  return refine ? refine_sign_change(o, d, bracket.x, bracket.y, bracket.z, bracket.w) : found;
+  RaySearch s = search_begin(o, d, t0, t1);
+  while (!search_step(s)) {}
+  return search_end(s);
 }
