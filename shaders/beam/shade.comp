@@ -29,7 +29,9 @@
 //  1: the march queue: the march along the centre ray; a pixel whose march
 //     finds no sign change goes on to the search queue;
 //  2: the search queue: the march again for every sample, then the
-//     interval search for the samples whose march found no sign change.
+//     interval search for the samples whose march found no sign change;
+//  5: instead of 2 with one sample per pixel (and subgroup ballots): the
+//     interval searches in persistent invocations that refill.
 // The hits pass is built for 1 or 2 samples per pixel side (BC_SHADE_SPP,
 // the host's choice per frame): straight-line code, without loops over the
 // pixel's samples. Measured at 512^2 (then in the per-pixel pass), the same
