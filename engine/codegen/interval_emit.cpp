@@ -176,6 +176,11 @@ class Emitter {
 // magnitudes checked against T too). Where the formula has other ops
 // (poles, logarithms: infinite bounds would fail the guard), or T < 2^10
 // (degree ~12 and up), the per-op rounding of the library stays.
+// A sum of two exact operands (x - 1000) is rebased: its bound is its own
+// magnitude, depth 1 (see add). Without that, a surface far from the
+// origin got bounds ~1000^2 u wide and could not be culled (the stress
+// suite's far_sphere). Where cancellation is the formula's own
+// (far_sphere_expanded: x^2 - 2000 x + ...), the bound stays that wide.
 // Per op this drops two widenings (two products, sums and comparisons
 // each) for one product or sum on the magnitudes.
 struct DQ {
@@ -247,10 +252,29 @@ class DeferredEmitter {
     if (b.is(0.0)) return a;
     if (a.is(0.0)) return subtract ? neg(b) : b;
     if (a.known && b.known) return DQ::constant(iv::apply(subtract ? Op::Sub : Op::Add, a.c, b.c, 0));
-    DQ q = emit((subtract ? "u_sub(" : "u_add(") + glsl(a) + ", " + glsl(b) + ")", mag(a) + " + " + mag(b),
-                std::max(a.depth, b.depth) + 1, a.mag_at_t + b.mag_at_t);
+    const std::string sum = (subtract ? "u_sub(" : "u_add(") + glsl(a) + ", " + glsl(b) + ")";
+    // Rebasing: both operands exact (an input, a library result, a normal
+    // float constant), so the sum's only errors are its own rounding and
+    // the flush of a denormal operand (FLT_MIN each): the bound is the
+    // result's own magnitude, depth 1, not |a| + |b|. For x - 1000 on a
+    // box near x = 1000 that is ~1 instead of ~2000, which keeps a surface
+    // far from the origin as tight as per-op rounding does.
+    if (exact_operand(a) && exact_operand(b)) {
+      std::string n = std::to_string(next_);
+      DQ q = emit(sum, "u_mag_rebased(t" + n + ")", 1, a.mag_at_t + b.mag_at_t);
+      q.nonneg = !subtract && a.nonneg && b.nonneg;
+      return q;
+    }
+    DQ q = emit(sum, mag(a) + " + " + mag(b), std::max(a.depth, b.depth) + 1, a.mag_at_t + b.mag_at_t);
     q.nonneg = !subtract && a.nonneg && b.nonneg;
     return q;
+  }
+  // An input, a library result, or a constant whose float end points are
+  // 0 or normal (a denormal constant could flush).
+  static bool exact_operand(const DQ& q) {
+    if (!q.known) return q.exact;
+    auto normal_or_zero = [](float f) { return f == 0.0f || std::fabs(f) >= std::ldexp(1.0f, -126); };
+    return normal_or_zero(float_down(q.c.lo)) && normal_or_zero(float_up(q.c.hi));
   }
   DQ mul(const DQ& a, const DQ& b) {
     if (a.is(0.0) || b.is(0.0)) return DQ::constant({0.0, 0.0});
@@ -290,10 +314,13 @@ class DeferredEmitter {
   }
   // The result of a library op (rounded outward per op): a new input of
   // the deferred arithmetic, depth 1, whose magnitude the guard checks too.
-  DQ library_result(const std::string& expr) {
+  // (`derivative`: a component of an interval gradient: only derivative
+  // outputs depend on it, so only their guard checks it; a value may be
+  // bounded where its derivative is not, as sqrt at 0.)
+  DQ library_result(const std::string& expr, bool derivative = false) {
     std::string n = std::to_string(next_++);
     os_ << "  vec2 t" << n << " = " << expr << ";\n  float m" << n << " = u_mag(t" << n << ");\n";
-    guard_.push_back("m" + n);
+    (derivative ? guard_d_ : guard_).push_back("m" + n);
     DQ q;
     q.var = "t" + n;
     q.mag = "m" + n;
@@ -309,10 +336,13 @@ class DeferredEmitter {
   std::string pack_out(const DG& g) const {
     return "IG(" + out(g.v) + ", " + out(g.d[0]) + ", " + out(g.d[1]) + ", " + out(g.d[2]) + ")";
   }
-  // Every input and library result is at most T in magnitude.
-  std::string guard() const {
+  // Every input and library result the outputs depend on is at most T in
+  // magnitude (values; with `derivatives` also the gradients' components).
+  std::string guard(bool derivatives = false) const {
     std::string g = "max(max(mX, mY), mZ)";
     for (const std::string& m : guard_) g = "max(" + g + ", " + m + ")";
+    if (derivatives)
+      for (const std::string& m : guard_d_) g = "max(" + g + ", " + m + ")";
     return g + " <= " + float_lit(static_cast<float>(t_));
   }
 
@@ -332,7 +362,7 @@ class DeferredEmitter {
   std::ostringstream& os_;
   double t_;
   int next_ = 0;
-  std::vector<std::string> guard_;
+  std::vector<std::string> guard_, guard_d_;
 };
 
 // Library ops the deferred arithmetic takes as new inputs: bounded for
@@ -441,15 +471,17 @@ bool emit_deferred(const Expr& e, bool gradient, int log2_t, std::ostringstream&
     std::string g = em.emit_ig("ig_" + name + "(" + em.pack_out(*a) + (b ? ", " + em.pack_out(*b) : "") + ")");
     r.v = em.library_result(g + ".v");
     for (int c = 0; c < 3; ++c)
-      if (!(a->d[c].is(0.0) && (!b || b->d[c].is(0.0)))) r.d[c] = em.library_result(g + "." + "xyz"[c]);
+      if (!(a->d[c].is(0.0) && (!b || b->d[c].is(0.0)))) r.d[c] = em.library_result(g + "." + "xyz"[c], true);
   }
   const DG& root = v[e.root];
   const std::string ok = em.guard();
   // (bc_empty: a library op's argument was wholly outside its domain.)
-  if (gradient)
-    os << "  if (!(" << ok << ")) return IG(IV_ENTIRE, IV_ENTIRE, IV_ENTIRE, IV_ENTIRE);\n"
-       << "  return IG(" << em.out(root.v) << ", " << em.out(root.d[0]) << ", " << em.out(root.d[1]) << ", "
-       << em.out(root.d[2]) << ");\n";
+  if (gradient) {
+    os << "  bool bc_ok = " << ok << ", bc_ok_d = " << em.guard(true) << ";\n";
+    auto d = [&](const DQ& q) { return "bc_ok_d ? " + em.out(q) + " : IV_ENTIRE"; };
+    os << "  return IG(bc_ok ? " << em.out(root.v) << " : IV_ENTIRE, " << d(root.d[0]) << ", " << d(root.d[1]) << ", "
+       << d(root.d[2]) << ");\n";
+  }
   else
     os << "  return bc_empty ? IV_EMPTY : " << ok << " ? " << em.out(root.v) << " : IV_ENTIRE;\n";
   *max_mag = em.max_mag;

@@ -288,7 +288,10 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     }
     std::string label = "cast " + std::to_string(side) + unit;
     const vk::Kernel& k = *cast_[side <= opts_.mean_value_max_side * spp ? 1 : 0][last ? 1 : 0];
-    const uint32_t first_threads = cast_groups_ ? std::min(tiles_, cast_groups_ * gpu::kLocalSize1D) : tiles_;
+    const uint32_t first_threads =
+        cast_groups_ ? std::min(tiles_, std::max(cast_groups_ * gpu::kLocalSize1D,
+                                                 (tiles_ + gpu::kPersistentItems - 1) / gpu::kPersistentItems))
+                     : tiles_;
     if (l == 0) rec.dispatch(k, {first_threads, 1, 1}, &bp, label);
     else rec.dispatch_indirect(k, *args_, args_at, &bp, label);
     // The next grid's arguments: one invocation per beam, or per sample of

@@ -22,6 +22,14 @@ BC_CONST kLocalSize1D = 64;
 // subgroup holds neighbouring pixels (less divergence).
 BC_CONST kLocalSide2D = 8;
 
+// Persistent passes (the casts, shading's refilling search) give each lane
+// at most this many beams or pixels: lavapipe ends every loop of an
+// invocation once its loops have run 65535 iterations in all
+// (LP_MAX_TGSI_LOOP_ITERATIONS, Mesa 22.3), so a lane must not sum too many
+// searches; 64 keeps ~30-step searches at ~2000 iterations and leaves
+// typical 512^2 grids on the host's group count (BeamOptions::cast_groups).
+BC_CONST kPersistentItems = 64;
+
 // Deepest level of a depth-first search along depth (ray segments and beam
 // pieces): at 24, node offsets idx * width stay exact in float (idx < 2^24),
 // so neighbouring pieces share their end point bit for bit.

@@ -152,6 +152,10 @@ float u_mag_pow(float m, int n) {
 }
 // The magnitude bound of an input end point pair.
 float u_mag(vec2 a) { return max(max(abs(a.x), abs(a.y)), IV_MAG_FLOOR); }
+// The bound of a sum of two exact operands (interval_emit.cpp's rebasing):
+// the ideal sum is within an ulp of the computed one, and each operand's
+// flush and the result's within FLT_MIN (3 IV_MAG_FLOOR, times 2^-24).
+float u_mag_rebased(vec2 s) { return max(abs(s.x), abs(s.y)) * (1.0 + 2.0 * IV_EPS) + 3.0 * IV_MAG_FLOOR; }
 // v widened by c times its magnitude bound m (c: the generator's error
 // factor for v's depth), each end point moved by one more ulp for the
 // widening's own rounding.
