@@ -143,11 +143,112 @@ class Emitter {
     }
     return emit("i_mul(" + v.var + ", " + glsl(Q::constant(c)) + ")");
   }
+  // What the shared walk (walk_chain_rule) asks of an emitter.
+  Q input(int axis) const { return Q::glsl_var(axis == 0 ? "X" : axis == 1 ? "Y" : "Z"); }
+  Q add(const Q& a, const Q& b, bool subtract) { return subtract ? sub(a, b) : add(a, b); }
+  static bool takes_powi(int) { return true; }  // i_powi takes any integer power
+  Q powi(const Q& a, int n) { return n == 1 ? a : emit("i_powi(" + a.var + ", " + std::to_string(n) + ")"); }
+  // 4. The library op.
+  bool library(Op op, const G* a, const G* b, bool gradient, G& r) {
+    std::string name(info(op).name);
+    if (!gradient) {
+      r.v = emit("i_" + name + "(" + glsl(a->v) + (b ? ", " + glsl(b->v) : "") + ")");
+      return true;
+    }
+    std::string g = emit_ig("ig_" + name + "(" + pack(*a) + (b ? ", " + pack(*b) : "") + ")");
+    r.v = Q::glsl_var(g + ".v");
+    for (int c = 0; c < 3; ++c)
+      if (!(a->d[c].is(0.0) && (!b || b->d[c].is(0.0)))) r.d[c] = Q::glsl_var(g + "." + "xyz"[c]);
+    return true;
+  }
 
  private:
   std::ostringstream& os_;
   int next_ = 0;
 };
+
+// The chain rule over the DAG, shared by the per-op and the deferred
+// emitters (E: Emitter with quantities Q and nodes G, or DeferredEmitter
+// with DQ and DG): v[i] is node i's value and gradient. False where the
+// emitter does not take an op (the deferred one: not polynomial).
+template <class E, class QT, class GT>
+bool walk_chain_rule(const Expr& e, bool gradient, E& em, std::vector<GT>& v) {
+  std::vector<bool> live(e.nodes.size(), false);
+  live[e.root] = true;
+  for (size_t i = e.nodes.size(); i-- > 0;)
+    if (live[i]) {
+      if (e.nodes[i].a >= 0) live[e.nodes[i].a] = true;
+      if (e.nodes[i].b >= 0) live[e.nodes[i].b] = true;
+    }
+  for (size_t i = 0; i < e.nodes.size(); ++i) {
+    if (!live[i]) continue;
+    const Node& n = e.nodes[i];
+    GT& r = v[i];
+    for (QT& d : r.d) d = QT::constant({0.0, 0.0});
+    const GT* a = n.a >= 0 ? &v[n.a] : nullptr;
+    const GT* b = n.b >= 0 ? &v[n.b] : nullptr;
+    switch (n.op) {
+      case Op::Const: r.v = QT::constant({n.lo, n.hi}); continue;
+      case Op::VarX:
+      case Op::VarY:
+      case Op::VarZ: {
+        int axis = n.op == Op::VarX ? 0 : n.op == Op::VarY ? 1 : 2;
+        r.v = em.input(axis);
+        r.d[axis] = QT::constant({1.0, 1.0});
+        continue;
+      }
+      default: break;
+    }
+    // 1. Every operand known: fold (its derivatives are 0).
+    if (a->v.known && (!b || b->v.known)) {
+      r.v = QT::constant(iv::apply(n.op, a->v.c, b ? b->v.c : Interval{}, n.n));
+      continue;
+    }
+    switch (n.op) {
+      case Op::Neg:
+        r.v = em.neg(a->v);
+        if (gradient)
+          for (int c = 0; c < 3; ++c) r.d[c] = em.neg(a->d[c]);
+        continue;
+      case Op::Add:
+      case Op::Sub: {
+        bool sub = n.op == Op::Sub;
+        r.v = em.add(a->v, b->v, sub);
+        if (gradient)
+          for (int c = 0; c < 3; ++c) r.d[c] = em.add(a->d[c], b->d[c], sub);
+        continue;
+      }
+      case Op::Mul:
+        r.v = em.mul(a->v, b->v);
+        if (gradient)  // (ab)' = a' b + a b'
+          for (int c = 0; c < 3; ++c) r.d[c] = em.add(em.mul(a->d[c], b->v), em.mul(a->v, b->d[c]), false);
+        continue;
+      case Op::PowI: {
+        if (!em.takes_powi(n.n)) break;
+        r.v = em.powi(a->v, n.n);
+        if (!gradient) continue;
+        // (a^n)' = n a^(n-1) a'
+        double k = static_cast<double>(n.n);
+        QT dv = n.n == 1 ? QT::constant({1.0, 1.0}) : em.scale(em.powi(a->v, n.n - 1), {k, k});
+        for (int c = 0; c < 3; ++c) r.d[c] = em.mul(a->d[c], dv);
+        continue;
+      }
+      case Op::Div:
+        // 3. By a constant without 0: a times the enclosure of 1/b.
+        if (b->v.known && (b->v.c.lo > 0.0 || b->v.c.hi < 0.0)) {
+          Interval inv = iv::apply(Op::Div, {1.0, 1.0}, b->v.c, 0);
+          r.v = em.scale(a->v, inv);
+          if (gradient)
+            for (int c = 0; c < 3; ++c) r.d[c] = em.scale(a->d[c], inv);
+          continue;
+        }
+        break;
+      default: break;
+    }
+    if (!em.library(n.op, a, b, gradient, r)) return false;
+  }
+  return true;
+}
 
 
 // Deferred rounding. For a formula of +, -, *, positive integer powers and
@@ -203,6 +304,25 @@ struct DQ {
   bool is(double v) const { return known && c.lo == v && c.hi == v; }
 };
 
+// Library ops the deferred arithmetic takes as new inputs: bounded for
+// bounded arguments, so the magnitude guard stays meaningful. (Poles and
+// logarithms give infinite bounds, which would fail the guard and lose the
+// per-op code's half-bounded answers such as [1, inf]: those formulas keep
+// the per-op rounding.)
+bool deferrable_library_op(Op op) {
+  switch (op) {
+    case Op::Sqrt:
+    case Op::Exp:
+    case Op::Sin:
+    case Op::Cos:
+    case Op::Atan:
+    case Op::Abs:
+    case Op::Min:
+    case Op::Max: return true;
+    default: return false;
+  }
+}
+
 struct DG {
   DQ v, d[3];
 };
@@ -221,10 +341,10 @@ class DeferredEmitter {
     if (!q.known) return q.mag;
     return float_lit(std::fmax(float_up(q.mag_at_t), std::ldexp(1.0f, -102)));  // at least IV_MAG_FLOOR
   }
-  DQ input(const char* var, const char* m) {
+  DQ input(int axis) {
     DQ q;
-    q.var = var;
-    q.mag = m;
+    q.var = axis == 0 ? "X" : axis == 1 ? "Y" : "Z";
+    q.mag = axis == 0 ? "mX" : axis == 1 ? "mY" : "mZ";
     q.mag_at_t = t_;
     q.exact = true;
     return q;
@@ -312,6 +432,22 @@ class DeferredEmitter {
     q.nonneg = n % 2 == 0 || a.nonneg;
     return q;
   }
+  static bool takes_powi(int n) { return n >= 1; }  // a negative power divides
+  // Another op: the library's, per-op rounded, on the widened arguments;
+  // its result is a new input (and its magnitude goes into the guard).
+  bool library(Op op, const DG* a, const DG* b, bool gradient, DG& r) {
+    if (!deferrable_library_op(op)) return false;
+    std::string name(info(op).name);
+    if (!gradient) {
+      r.v = library_result("i_" + name + "(" + out(a->v) + (b ? ", " + out(b->v) : "") + ")");
+      return true;
+    }
+    std::string g = emit_ig("ig_" + name + "(" + pack_out(*a) + (b ? ", " + pack_out(*b) : "") + ")");
+    r.v = library_result(g + ".v");
+    for (int c = 0; c < 3; ++c)
+      if (!(a->d[c].is(0.0) && (!b || b->d[c].is(0.0)))) r.d[c] = library_result(g + "." + "xyz"[c], true);
+    return true;
+  }
   // The result of a library op (rounded outward per op): a new input of
   // the deferred arithmetic, depth 1, whose magnitude the guard checks too.
   // (`derivative`: a component of an interval gradient: only derivative
@@ -365,114 +501,13 @@ class DeferredEmitter {
   std::vector<std::string> guard_, guard_d_;
 };
 
-// Library ops the deferred arithmetic takes as new inputs: bounded for
-// bounded arguments, so the magnitude guard stays meaningful. (Poles and
-// logarithms give infinite bounds, which would fail the guard and lose the
-// per-op code's half-bounded answers such as [1, inf]: those formulas keep
-// the per-op rounding.)
-bool deferrable_library_op(Op op) {
-  switch (op) {
-    case Op::Sqrt:
-    case Op::Exp:
-    case Op::Sin:
-    case Op::Cos:
-    case Op::Atan:
-    case Op::Abs:
-    case Op::Min:
-    case Op::Max: return true;
-    default: return false;
-  }
-}
-
 // Emits the deferred-rounding body for input magnitude bound T (2^log2_t);
 // false if the formula has ops deferred rounding does not take.
 bool emit_deferred(const Expr& e, bool gradient, int log2_t, std::ostringstream& os, double* max_mag) {
   DeferredEmitter em(os, std::ldexp(1.0, log2_t));
   os << "  float mX = u_mag(X), mY = u_mag(Y), mZ = u_mag(Z);\n";
   std::vector<DG> v(e.nodes.size());
-  std::vector<bool> live(e.nodes.size(), false);
-  live[e.root] = true;
-  for (size_t i = e.nodes.size(); i-- > 0;)
-    if (live[i]) {
-      if (e.nodes[i].a >= 0) live[e.nodes[i].a] = true;
-      if (e.nodes[i].b >= 0) live[e.nodes[i].b] = true;
-    }
-  for (size_t i = 0; i < e.nodes.size(); ++i) {
-    if (!live[i]) continue;
-    const Node& n = e.nodes[i];
-    DG& r = v[i];
-    for (DQ& d : r.d) d = DQ::constant({0.0, 0.0});
-    const DG* a = n.a >= 0 ? &v[n.a] : nullptr;
-    const DG* b = n.b >= 0 ? &v[n.b] : nullptr;
-    switch (n.op) {
-      case Op::Const: r.v = DQ::constant({n.lo, n.hi}); continue;
-      case Op::VarX:
-      case Op::VarY:
-      case Op::VarZ: {
-        int axis = n.op == Op::VarX ? 0 : n.op == Op::VarY ? 1 : 2;
-        r.v = em.input(axis == 0 ? "X" : axis == 1 ? "Y" : "Z", axis == 0 ? "mX" : axis == 1 ? "mY" : "mZ");
-        r.d[axis] = DQ::constant({1.0, 1.0});
-        continue;
-      }
-      default: break;
-    }
-    if (a->v.known && (!b || b->v.known)) {
-      r.v = DQ::constant(iv::apply(n.op, a->v.c, b ? b->v.c : Interval{}, n.n));
-      continue;
-    }
-    switch (n.op) {
-      case Op::Neg:
-        r.v = em.neg(a->v);
-        if (gradient)
-          for (int c = 0; c < 3; ++c) r.d[c] = em.neg(a->d[c]);
-        continue;
-      case Op::Add:
-      case Op::Sub: {
-        bool sub = n.op == Op::Sub;
-        r.v = em.add(a->v, b->v, sub);
-        if (gradient)
-          for (int c = 0; c < 3; ++c) r.d[c] = em.add(a->d[c], b->d[c], sub);
-        continue;
-      }
-      case Op::Mul:
-        r.v = em.mul(a->v, b->v);
-        if (gradient)  // (ab)' = a' b + a b'
-          for (int c = 0; c < 3; ++c) r.d[c] = em.add(em.mul(a->d[c], b->v), em.mul(a->v, b->d[c]));
-        continue;
-      case Op::PowI: {
-        if (n.n < 1) break;
-        r.v = em.powi(a->v, n.n);
-        if (!gradient) continue;
-        // (a^n)' = n a^(n-1) a'
-        double k = static_cast<double>(n.n);
-        DQ dv = n.n == 1 ? DQ::constant({1.0, 1.0}) : em.scale(em.powi(a->v, n.n - 1), {k, k});
-        for (int c = 0; c < 3; ++c) r.d[c] = em.mul(a->d[c], dv);
-        continue;
-      }
-      case Op::Div:
-        if (b->v.known && (b->v.c.lo > 0.0 || b->v.c.hi < 0.0)) {
-          Interval inv = iv::apply(Op::Div, {1.0, 1.0}, b->v.c, 0);
-          r.v = em.scale(a->v, inv);
-          if (gradient)
-            for (int c = 0; c < 3; ++c) r.d[c] = em.scale(a->d[c], inv);
-          continue;
-        }
-        break;
-      default: break;
-    }
-    // Another op: the library's, per-op rounded, on the widened arguments;
-    // its result is a new input (and its magnitude goes into the guard).
-    if (!deferrable_library_op(n.op)) return false;
-    std::string name(info(n.op).name);
-    if (!gradient) {
-      r.v = em.library_result("i_" + name + "(" + em.out(a->v) + (b ? ", " + em.out(b->v) : "") + ")");
-      continue;
-    }
-    std::string g = em.emit_ig("ig_" + name + "(" + em.pack_out(*a) + (b ? ", " + em.pack_out(*b) : "") + ")");
-    r.v = em.library_result(g + ".v");
-    for (int c = 0; c < 3; ++c)
-      if (!(a->d[c].is(0.0) && (!b || b->d[c].is(0.0)))) r.d[c] = em.library_result(g + "." + "xyz"[c], true);
-  }
+  if (!walk_chain_rule<DeferredEmitter, DQ, DG>(e, gradient, em, v)) return false;
   const DG& root = v[e.root];
   const std::string ok = em.guard();
   // (bc_empty: a library op's argument was wholly outside its domain.)
@@ -516,82 +551,7 @@ std::string generate_interval_evaluator(const Expr& e, bool gradient) {
   if (!deferred.empty()) os << "#if !BC_WIDEN_EXACT\n" << deferred << "#else\n";
   Emitter em(os);
   std::vector<G> v(e.nodes.size());
-  for (size_t i = 0; i < e.nodes.size(); ++i) {
-    const Node& n = e.nodes[i];
-    G& r = v[i];
-    for (Q& d : r.d) d = Q::zero();
-    const G* a = n.a >= 0 ? &v[n.a] : nullptr;
-    const G* b = n.b >= 0 ? &v[n.b] : nullptr;
-    switch (n.op) {
-      case Op::Const: r.v = Q::constant({n.lo, n.hi}); continue;
-      case Op::VarX:
-      case Op::VarY:
-      case Op::VarZ: {
-        int axis = n.op == Op::VarX ? 0 : n.op == Op::VarY ? 1 : 2;
-        r.v = Q::glsl_var(axis == 0 ? "X" : axis == 1 ? "Y" : "Z");
-        r.d[axis] = Q::constant({1.0, 1.0});
-        continue;
-      }
-      default: break;
-    }
-    // 1. Every operand known: fold (its derivatives are 0).
-    if (a->v.known && (!b || b->v.known)) {
-      r.v = Q::constant(iv::apply(n.op, a->v.c, b ? b->v.c : Interval{}, n.n));
-      continue;
-    }
-    switch (n.op) {
-      case Op::Neg:
-        r.v = em.neg(a->v);
-        if (gradient)
-          for (int c = 0; c < 3; ++c) r.d[c] = em.neg(a->d[c]);
-        continue;
-      case Op::Add:
-      case Op::Sub: {
-        bool add = n.op == Op::Add;
-        r.v = add ? em.add(a->v, b->v) : em.sub(a->v, b->v);
-        if (gradient)
-          for (int c = 0; c < 3; ++c) r.d[c] = add ? em.add(a->d[c], b->d[c]) : em.sub(a->d[c], b->d[c]);
-        continue;
-      }
-      case Op::Mul:
-        r.v = em.mul(a->v, b->v);
-        if (gradient)  // (ab)' = a' b + a b'
-          for (int c = 0; c < 3; ++c) r.d[c] = em.add(em.mul(a->d[c], b->v), em.mul(a->v, b->d[c]));
-        continue;
-      case Op::PowI: {
-        r.v = em.emit("i_powi(" + a->v.var + ", " + std::to_string(n.n) + ")");
-        if (!gradient) continue;
-        // (a^n)' = n a^(n-1) a'
-        Q dv = n.n == 1   ? Q::constant({1.0, 1.0})
-               : n.n == 2 ? em.scale(a->v, {2.0, 2.0})
-                          : em.scale(em.emit("i_powi(" + a->v.var + ", " + std::to_string(n.n - 1) + ")"),
-                                     {static_cast<double>(n.n), static_cast<double>(n.n)});
-        for (int c = 0; c < 3; ++c) r.d[c] = em.mul(a->d[c], dv);
-        continue;
-      }
-      case Op::Div:
-        // 3. By a constant without 0: a times the enclosure of 1/b.
-        if (b->v.known && (b->v.c.lo > 0.0 || b->v.c.hi < 0.0)) {
-          Interval inv = iv::apply(Op::Div, {1.0, 1.0}, b->v.c, 0);
-          r.v = em.scale(a->v, inv);
-          if (gradient)
-            for (int c = 0; c < 3; ++c) r.d[c] = em.scale(a->d[c], inv);
-          continue;
-        }
-        break;
-      default: break;
-    }
-    // 4. The library op.
-    std::string name(info(n.op).name);
-    if (!gradient) {
-      r.v = em.emit("i_" + name + "(" + em.glsl(a->v) + (b ? ", " + em.glsl(b->v) : "") + ")");
-      continue;
-    }
-    std::string g = em.emit_ig("ig_" + name + "(" + em.pack(*a) + (b ? ", " + em.pack(*b) : "") + ")");
-    r.v = Q::glsl_var(g + ".v");
-    for (int c = 0; c < 3; ++c)
-      if (!(a->d[c].is(0.0) && (!b || b->d[c].is(0.0)))) r.d[c] = Q::glsl_var(g + "." + "xyz"[c]);
-  }
+  walk_chain_rule<Emitter, Q, G>(e, gradient, em, v);  // the per-op emitter takes every op
   const G& root = v[e.root];
   if (gradient)
     os << "  return IG(" << em.glsl(root.v) << ", " << em.glsl(root.d[0]) << ", " << em.glsl(root.d[1]) << ", "
