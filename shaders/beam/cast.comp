@@ -83,19 +83,12 @@ BeamRays beam_rays(vec2 SX, vec2 SY) {
 // the magnitudes of A's and B's: the end points a + w b in float (two
 // roundings each: within 2^-23 (ma + W.y mb) of exact, and FLT_MIN per
 // flushed product), widened once by twice that and an ulp. It replaced
-// an interval product and sum, each rounded outward (see
-// mean_value_in_beam for what the deferred arithmetic gained).
+// an interval product and sum, each rounded outward (see the deferred
+// rounding note above mean_value_in_beam).
 vec2 ray_box(vec2 a, vec2 b, float ma, float mb, vec2 W) {
   float lo = a.x + min(W.x * b.x, W.y * b.x), hi = a.y + max(W.x * b.y, W.y * b.y);
   float e = (ma + W.y * mb) * (2.0 * IV_EPS) + 2.0 * IV_MINN;
   return vec2(dnw(lo, 1.0, e), upw(hi, 1.0, e));
-}
-
-vec2 iv_dot(vec2 ax, vec2 ay, vec2 az, vec3 v) {
-  return i_add(i_add(i_mul_s(ax, v.x), i_mul_s(ay, v.y)), i_mul_s(az, v.z));
-}
-vec2 iv_dot2(vec2 ax, vec2 ay, vec2 az, vec2 bx, vec2 by, vec2 bz) {
-  return i_add(i_add(i_mul(ax, bx), i_mul(ay, by)), i_mul(az, bz));
 }
 
 // What the form needs of the beam alone, set once per beam (start_beam):
@@ -131,7 +124,8 @@ BeamCentre beam_centre(vec2 SX, vec2 SY) {
 // evaluators do, engine/codegen/interval_emit.cpp): end points in float,
 // widened once by a bound on their rounding error. Per node of every
 // search this replaced 16 interval products and sums, each rounded
-// outward.
+// outward: on top of the deferred evaluators, frames 1.5-3.5% faster
+// (512^2: Barth 33.9 -> 33.4 ms, Kummer 32.3 -> 31.2; one A/B run).
 //
 // The magnitude of the interval dot product of three terms (px, py, pz:
 // each term's enclosure, its end points products in float): 3 products
