@@ -62,6 +62,23 @@ TEST(Codegen, IntervalConstantsEncloseTheDecimalValue) {
   EXPECT_EQ(std::nextafter(lo, 1.0f), hi) << "adjacent floats";
 }
 
+// The point bound: float arithmetic with its rounding error where the
+// formula is a polynomial (the fast default), the interval evaluator on
+// the point where it is not; and it must follow the interval evaluator it
+// falls back to.
+TEST(Codegen, PointBoundIsFloatArithmeticForPolynomials) {
+  std::string poly = generate_evaluator(parse("(x^2 + y^2 - 1)^2 * 2.5 + z"), Evaluator::PointBound);
+  const size_t fast_end = poly.find("#else");
+  ASSERT_NE(fast_end, std::string::npos) << poly;
+  const std::string fast = poly.substr(0, fast_end);
+  EXPECT_TRUE(has(fast, "u_widen_p(")) << fast;
+  EXPECT_FALSE(has(fast, "vec2 t")) << "no interval quantities in the point arithmetic:\n" << fast;
+  std::string trig = generate_evaluator(parse("sin(x) + y"), Evaluator::PointBound);
+  EXPECT_FALSE(has(trig, "#else")) << trig;
+  EXPECT_TRUE(has(trig, "return bc_f_interval(vec2(p.x), vec2(p.y), vec2(p.z));")) << trig;
+  EXPECT_THROW(assemble_shader(parse("x"), "eval/eval.comp", {Evaluator::PointBound, Evaluator::Interval}, {}), Error);
+}
+
 class CompilerCache : public ::testing::Test {
  protected:
   void SetUp() override {

@@ -238,6 +238,68 @@ INSTANTIATE_TEST_SUITE_P(AllOpsAndSurfaces, DeviceGradientSoundness,
                                   (std::get<1>(p.param) ? "_exact" : "_fast");
                          });
 
+// The point bound (bc_f_point_bound, the mean-value form's centre value:
+// for a polynomial a float evaluation and its a priori rounding error,
+// else the interval evaluator on [p, p]): at random points, adversarial
+// ones included, the exact F(p) must lie in it, and it must be no wider
+// than the interval evaluator's enclosure on the point box it replaces.
+// Fast widening only: with exact widening the callers keep the interval
+// evaluator on a tiny box (lavapipe returned [hi, lo] for -x * y with
+// exact widening on a box it could see was a point).
+class DevicePointBound : public ::testing::TestWithParam<int> {};
+
+TEST_P(DevicePointBound, ExactValueLiesInTheBoundNoWiderThanTheIntervalOne) {
+  const Case& c = kCases[GetParam()];
+  const bool exact = false;
+  Expr e = parse(c.formula);
+  ShaderOptions so;
+  DeviceEvaluator pb(test::device(), e, Evaluator::PointBound, so), iv(test::device(), e, Evaluator::Interval, so);
+
+  std::mt19937 rng(4242u + static_cast<unsigned>(GetParam()));
+  std::vector<Box> boxes = random_boxes(rng, c.scale);
+  std::vector<glm::vec3> pts;
+  for_points_inside(rng, boxes, [&](int, const float* p) { pts.emplace_back(p[0], p[1], p[2]); });
+  std::vector<Box> point_boxes;
+  for (const glm::vec3& p : pts) point_boxes.push_back({p, p});
+  std::vector<glm::vec2> got = pb.point_bounds(pts), ref_iv = iv.intervals(point_boxes);
+
+  long defined = 0, violations = 0, looser = 0;
+  std::string first, first_loose;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const glm::vec3& p = pts[i];
+    Interval ref = eval_interval(e, Interval::point(p.x), Interval::point(p.y), Interval::point(p.z));
+    if (ref.is_empty()) continue;
+    ++defined;
+    double lo = got[i].x, hi = got[i].y;
+    char buf[320];
+    if (!(lo <= ref.lo && ref.hi <= hi) && ++violations == 1) {
+      std::snprintf(buf, sizeof buf, "(%.9g,%.9g,%.9g): exact in [%.17g, %.17g], device [%.9g, %.9g]", p.x, p.y, p.z,
+                    ref.lo, ref.hi, lo, hi);
+      first = buf;
+    }
+    // (The two round their end points differently, and the compiler may
+    // contract either's products and sums: a few ulps apart.)
+    double w = hi - lo, wi = static_cast<double>(ref_iv[i].y) - ref_iv[i].x;
+    float big = std::fmax(std::fabs(got[i].x), std::fabs(got[i].y));
+    double ulp = static_cast<double>(std::nextafter(big, INFINITY)) - big;
+    if (std::isfinite(wi) && !(w <= wi * 1.001 + 4.0 * ulp) && ++looser == 1) {
+      std::snprintf(buf, sizeof buf, "(%.9g,%.9g,%.9g): point bound [%.9g, %.9g], interval [%.9g, %.9g]", p.x, p.y,
+                    p.z, lo, hi, ref_iv[i].x, ref_iv[i].y);
+      first_loose = buf;
+    }
+  }
+  EXPECT_EQ(violations, 0) << c.name << " (" << c.formula << ", widen " << (exact ? "exact" : "fast")
+                           << "): " << violations << " of " << defined << " points; first: " << first;
+  EXPECT_EQ(looser, 0) << c.name << ": " << looser << " bounds wider than the interval evaluator's; first: "
+                       << first_loose;
+  EXPECT_GT(defined, static_cast<long>(pts.size()) / 4) << "too few points inside the domain to test " << c.name;
+  test::expect_no_validation();
+}
+
+INSTANTIATE_TEST_SUITE_P(AllOpsAndSurfaces, DevicePointBound,
+                         ::testing::Range(0, static_cast<int>(std::size(kCases))),
+                         [](const auto& p) { return std::string(kCases[p.param].name); });
+
 // Tightness: sound is not enough, the enclosure must be close to the range.
 // With exact widening every op rounds outward by an ulp, so the bounds are
 // within a few ulps of the range. With the fast default, formulas of +, -,

@@ -29,6 +29,7 @@ const char* lib_of(Evaluator w) {
     case Evaluator::Point: return "lib/point.glsl";
     case Evaluator::Gradient: return "lib/gradient.glsl";
     case Evaluator::IntervalGradient: return "lib/interval_gradient.glsl";
+    case Evaluator::PointBound: return "lib/interval.glsl";  // its `deferred` section
   }
   return "";
 }
@@ -67,6 +68,7 @@ std::string expand_includes(std::string_view text, std::set<std::string>& seen) 
 std::string generate_evaluator(const Expr& e, Evaluator w) {
   if (w == Evaluator::Interval || w == Evaluator::IntervalGradient)
     return codegen::generate_interval_evaluator(e, w == Evaluator::IntervalGradient);
+  if (w == Evaluator::PointBound) return codegen::generate_point_bound_evaluator(e);
   // The point and gradient evaluators: one library call per node.
   const bool gradient = w == Evaluator::Gradient;
   const char* T = gradient ? "vec4" : "float";
@@ -185,7 +187,12 @@ std::string assemble_shader(const Expr& e, const std::string& pass, const std::v
   }
   os << library_sections(std::string(embedded::source(lib_of(Evaluator::Interval))), iv_ops);
   for (Evaluator w : evaluators)
-    if (w != Evaluator::Interval) os << library_sections(std::string(embedded::source(lib_of(w))), ops);
+    if (w != Evaluator::Interval && w != Evaluator::PointBound)
+      os << library_sections(std::string(embedded::source(lib_of(w))), ops);
+  // The point bound falls back to the interval evaluator, so follows it.
+  auto at = [&](Evaluator w) { return std::find(evaluators.begin(), evaluators.end(), w) - evaluators.begin(); };
+  if (at(Evaluator::PointBound) < static_cast<long>(evaluators.size()) && at(Evaluator::Interval) > at(Evaluator::PointBound))
+    throw Error(ErrorKind::Internal, "the point-bound evaluator needs the interval evaluator listed before it");
   for (Evaluator w : evaluators) os << generate_evaluator(e, w);
   std::set<std::string> seen;
   os << expand_includes(embedded::source(pass), seen);

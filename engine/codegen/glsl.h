@@ -4,6 +4,12 @@
 //   vec4  bc_f_gradient(vec3 p)                   (value, dF/dx, dF/dy, dF/dz)
 //   IG    bc_f_interval_gradient(vec2 X, Y, Z)    value and gradient enclosures over a box
 //                                                 (for the mean-value form, shaders/common/mvf.glsl)
+//   vec2  bc_f_point_bound(vec3 p)                enclosure of F at a float point: for a
+//                                                 polynomial the point's value in float and its
+//                                                 a priori rounding error (a quarter of an interval
+//                                                 evaluation's work), else bc_f_interval on [p, p];
+//                                                 the mean-value form's centre value. Needs Interval
+//                                                 listed before it.
 // and assembles a compute shader from fragments: the version and defines, the
 // shared header (shaders/common/types.h), the op library sections the formula
 // uses (shaders/lib/*.glsl), the generated evaluators, and the pass's main.
@@ -15,7 +21,7 @@
 
 namespace beamcast {
 
-enum class Evaluator { Interval, Point, Gradient, IntervalGradient };
+enum class Evaluator { Interval, Point, Gradient, IntervalGradient, PointBound };
 
 struct ShaderOptions {
   // BC_WIDEN_EXACT: every op widened to the exact next float; else polynomial

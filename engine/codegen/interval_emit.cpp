@@ -329,13 +329,30 @@ struct DG {
 
 class DeferredEmitter {
  public:
-  DeferredEmitter(std::ostringstream& os, double t) : os_(os), t_(t) {}
+  // `point`: the inputs are a float point (X, Y, Z floats), every quantity
+  // a float, and the output F's enclosure there (bc_f_point_bound).
+  DeferredEmitter(std::ostringstream& os, double t, bool point = false) : os_(os), t_(t), point_(point) {}
   bool failed = false;   // an op outside the polynomial set on an unknown operand
   double max_mag = 0.0;  // the largest magnitude bound at input magnitude T
 
+  // A constant's enclosure, as the output or as an interval operand.
   std::string glsl(const DQ& q) const {
     if (!q.known) return q.var;
     return "vec2(" + float_lit(float_down(q.c.lo)) + ", " + float_lit(float_up(q.c.hi)) + ")";
+  }
+  // An operand of the point arithmetic: a constant as its nearest float c~,
+  // which counts as one rounding (|c - c~| <= 2^-24 |c~| for every c of its
+  // enclosure; otherwise this emitter fails and the fallback serves).
+  std::string operand(const DQ& q) {
+    if (!point_) return glsl(q);
+    if (!q.known) return q.var;
+    return float_lit(nearest(q.c));
+  }
+  float nearest(Interval c) {
+    float ct = static_cast<float>(0.5 * (c.lo + c.hi));
+    if (std::fmax(std::fabs(c.lo - ct), std::fabs(c.hi - ct)) > std::ldexp(std::fabs(static_cast<double>(ct)), -24))
+      failed = true;
+    return ct;
   }
   std::string mag(const DQ& q) const {
     if (!q.known) return q.mag;
@@ -351,7 +368,7 @@ class DeferredEmitter {
   }
   DQ emit(const std::string& expr, const std::string& mag_expr, int depth, double mag_at_t) {
     std::string n = std::to_string(next_++);
-    os_ << "  vec2 t" << n << " = " << expr << ";\n  float m" << n << " = " << mag_expr << ";\n";
+    os_ << (point_ ? "  float t" : "  vec2 t") << n << " = " << expr << ";\n  float m" << n << " = " << mag_expr << ";\n";
     DQ q;
     q.var = "t" + n;
     q.mag = "m" + n;
@@ -364,7 +381,7 @@ class DeferredEmitter {
   DQ neg(const DQ& a) {
     if (a.known) return DQ::constant({-a.c.hi, -a.c.lo});
     DQ q = a;  // no rounding: the same magnitude, depth and exactness
-    q.var = "i_neg(" + a.var + ")";
+    q.var = (point_ ? "(-" : "i_neg(") + a.var + ")";
     q.nonneg = false;
     return q;
   }
@@ -372,7 +389,8 @@ class DeferredEmitter {
     if (b.is(0.0)) return a;
     if (a.is(0.0)) return subtract ? neg(b) : b;
     if (a.known && b.known) return DQ::constant(iv::apply(subtract ? Op::Sub : Op::Add, a.c, b.c, 0));
-    const std::string sum = (subtract ? "u_sub(" : "u_add(") + glsl(a) + ", " + glsl(b) + ")";
+    const std::string sum = point_ ? "(" + operand(a) + (subtract ? " - " : " + ") + operand(b) + ")"
+                                   : (subtract ? "u_sub(" : "u_add(") + glsl(a) + ", " + glsl(b) + ")";
     // Rebasing: both operands exact (an input, a library result, a normal
     // float constant), so the sum's only errors are its own rounding and
     // the flush of a denormal operand (FLT_MIN each): the bound is the
@@ -381,7 +399,7 @@ class DeferredEmitter {
     // far from the origin as tight as per-op rounding does.
     if (exact_operand(a) && exact_operand(b)) {
       std::string n = std::to_string(next_);
-      DQ q = emit(sum, "u_mag_rebased(t" + n + ")", 1, a.mag_at_t + b.mag_at_t);
+      DQ q = emit(sum, (point_ ? "u_mag_rebased_p(t" : "u_mag_rebased(t") + n + ")", 1, a.mag_at_t + b.mag_at_t);
       q.nonneg = !subtract && a.nonneg && b.nonneg;
       return q;
     }
@@ -390,10 +408,12 @@ class DeferredEmitter {
     return q;
   }
   // An input, a library result, or a constant whose float end points are
-  // 0 or normal (a denormal constant could flush).
-  static bool exact_operand(const DQ& q) {
+  // 0 or normal (a denormal constant could flush); in the point arithmetic
+  // only a constant that is one such float (c~ = c).
+  bool exact_operand(const DQ& q) const {
     if (!q.known) return q.exact;
     auto normal_or_zero = [](float f) { return f == 0.0f || std::fabs(f) >= std::ldexp(1.0f, -126); };
+    if (point_ && !(q.c.lo == q.c.hi && static_cast<double>(static_cast<float>(q.c.lo)) == q.c.lo)) return false;
     return normal_or_zero(float_down(q.c.lo)) && normal_or_zero(float_up(q.c.hi));
   }
   DQ mul(const DQ& a, const DQ& b) {
@@ -401,7 +421,7 @@ class DeferredEmitter {
     if (a.known && b.known) return DQ::constant(iv::apply(Op::Mul, a.c, b.c, 0));
     if (a.known) return scale(b, a.c);
     if (b.known) return scale(a, b.c);
-    DQ q = emit("u_mul(" + a.var + ", " + b.var + ")", "u_mag_mul(" + a.mag + ", " + b.mag + ")",
+    DQ q = emit(point_ ? "(" + a.var + " * " + b.var + ")" : "u_mul(" + a.var + ", " + b.var + ")", "u_mag_mul(" + a.mag + ", " + b.mag + ")",
                 a.depth + b.depth + 1, a.mag_at_t * b.mag_at_t);
     q.nonneg = a.nonneg && b.nonneg;
     return q;
@@ -413,7 +433,9 @@ class DeferredEmitter {
     DQ k = DQ::constant(c);
     float lo = float_down(c.lo), hi = float_up(c.hi);
     std::string e;
-    if (lo > 0.0f || hi < 0.0f) {
+    if (point_) {
+      e = "(" + v.var + " * " + float_lit(nearest(c)) + ")";
+    } else if (lo > 0.0f || hi < 0.0f) {
       std::string fn = lo > 0.0f ? "u_mul_pos(" : "u_mul_neg(";
       e = lo == hi ? fn + v.var + ", " + float_lit(lo) + ")"
                    : fn + v.var + ", vec2(" + float_lit(lo) + ", " + float_lit(hi) + "))";
@@ -426,7 +448,7 @@ class DeferredEmitter {
   }
   DQ powi(const DQ& a, int n) {
     if (n == 1) return a;
-    DQ q = emit("u_powi(" + a.var + ", " + std::to_string(n) + ")",
+    DQ q = emit((point_ ? "u_pow(" : "u_powi(") + a.var + ", " + std::to_string(n) + ")",
                 "u_mag_pow(" + a.mag + ", " + std::to_string(n) + ")", n * a.depth + n - 1,
                 std::pow(a.mag_at_t, n));
     q.nonneg = n % 2 == 0 || a.nonneg;
@@ -436,7 +458,7 @@ class DeferredEmitter {
   // Another op: the library's, per-op rounded, on the widened arguments;
   // its result is a new input (and its magnitude goes into the guard).
   bool library(Op op, const DG* a, const DG* b, bool gradient, DG& r) {
-    if (!deferrable_library_op(op)) return false;
+    if (point_ || !deferrable_library_op(op)) return false;  // (the point arithmetic: polynomials only)
     std::string name(info(op).name);
     if (!gradient) {
       r.v = library_result("i_" + name + "(" + out(a->v) + (b ? ", " + out(b->v) : "") + ")");
@@ -486,10 +508,10 @@ class DeferredEmitter {
   // kept >= 0 where it provably is.
   std::string out(const DQ& q) const {
     if (q.known) return glsl(q);
-    if (q.exact) return q.var;
+    if (q.exact) return point_ ? "vec2(" + q.var + ")" : q.var;
     // gamma_d / (1 - gamma_d) <= (d + 1) u for d < 2000, covering M's own
     // rounding and the product m c's: (d + 2) u keeps an ulp to spare.
-    std::string w = "u_widen(" + q.var + ", " + q.mag + ", " +
+    std::string w = (point_ ? "u_widen_p(" : "u_widen(") + q.var + ", " + q.mag + ", " +
                     float_lit(static_cast<float>((q.depth + 2) * std::ldexp(1.0, -24))) + ")";
     return q.nonneg ? "u_nonneg(" + w + ")" : w;
   }
@@ -497,17 +519,20 @@ class DeferredEmitter {
  private:
   std::ostringstream& os_;
   double t_;
+  bool point_;
   int next_ = 0;
   std::vector<std::string> guard_, guard_d_;
 };
 
 // Emits the deferred-rounding body for input magnitude bound T (2^log2_t);
-// false if the formula has ops deferred rounding does not take.
-bool emit_deferred(const Expr& e, bool gradient, int log2_t, std::ostringstream& os, double* max_mag) {
-  DeferredEmitter em(os, std::ldexp(1.0, log2_t));
-  os << "  float mX = u_mag(X), mY = u_mag(Y), mZ = u_mag(Z);\n";
+// false if the formula has ops deferred rounding does not take. `point`:
+// the body of bc_f_point_bound (no gradient).
+bool emit_deferred(const Expr& e, bool gradient, bool point, int log2_t, std::ostringstream& os, double* max_mag) {
+  DeferredEmitter em(os, std::ldexp(1.0, log2_t), point);
+  if (point) os << "  float X = p.x, Y = p.y, Z = p.z;\n  float mX = u_mag_p(X), mY = u_mag_p(Y), mZ = u_mag_p(Z);\n";
+  else os << "  float mX = u_mag(X), mY = u_mag(Y), mZ = u_mag(Z);\n";
   std::vector<DG> v(e.nodes.size());
-  if (!walk_chain_rule<DeferredEmitter, DQ, DG>(e, gradient, em, v)) return false;
+  if (!walk_chain_rule<DeferredEmitter, DQ, DG>(e, gradient, em, v) || em.failed) return false;
   const DG& root = v[e.root];
   const std::string ok = em.guard();
   // (bc_empty: a library op's argument was wholly outside its domain.)
@@ -518,20 +543,20 @@ bool emit_deferred(const Expr& e, bool gradient, int log2_t, std::ostringstream&
        << d(root.d[2]) << ");\n";
   }
   else
-    os << "  return bc_empty ? IV_EMPTY : " << ok << " ? " << em.out(root.v) << " : IV_ENTIRE;\n";
+    os << "  return " << (point ? "" : "bc_empty ? IV_EMPTY : ") << ok << " ? " << em.out(root.v) << " : IV_ENTIRE;\n";
   *max_mag = em.max_mag;
   return true;
 }
 
 // The deferred body with the largest T that keeps every magnitude bound
 // below 2^100, or "" where deferred rounding does not apply.
-std::string deferred_body(const Expr& e, bool gradient) {
+std::string deferred_body(const Expr& e, bool gradient, bool point = false) {
   int best = -1;
   std::string body;
   for (int k = 10; k <= 60; k += 2) {  // T = 2^10 .. 2^60
     std::ostringstream os;
     double m = 0.0;
-    if (!emit_deferred(e, gradient, k, os, &m)) return "";
+    if (!emit_deferred(e, gradient, point, k, os, &m)) return "";
     if (!(m < std::ldexp(1.0, 100))) break;
     best = k;
     body = os.str();
@@ -558,6 +583,20 @@ std::string generate_interval_evaluator(const Expr& e, bool gradient) {
        << em.glsl(root.d[2]) << ");\n";
   else
     os << "  return bc_empty ? IV_EMPTY : " << em.glsl(root.v) << ";\n";
+  if (!deferred.empty()) os << "#endif\n";
+  os << "}\n";
+  return os.str();
+}
+
+std::string generate_point_bound_evaluator(const Expr& e) {
+  std::ostringstream os;
+  os << "// Generated from: " << e.formula << "\n"
+     << "vec2 bc_f_point_bound(vec3 p) {\n";
+  // The point arithmetic where deferred rounding applies (a polynomial),
+  // else, and with exact widening, the interval evaluator on the point.
+  const std::string deferred = deferred_body(e, false, true);
+  if (!deferred.empty()) os << "#if !BC_WIDEN_EXACT\n" << deferred << "#else\n";
+  os << "  return bc_f_interval(vec2(p.x), vec2(p.y), vec2(p.z));\n";
   if (!deferred.empty()) os << "#endif\n";
   os << "}\n";
   return os.str();

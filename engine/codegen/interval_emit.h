@@ -15,5 +15,7 @@ float float_up(double v);
 
 // bc_f_interval(X, Y, Z), or with `gradient` bc_f_interval_gradient(X, Y, Z).
 std::string generate_interval_evaluator(const Expr& e, bool gradient);
+// bc_f_point_bound(p): F's enclosure at the float point p (see glsl.h).
+std::string generate_point_bound_evaluator(const Expr& e);
 
 }  // namespace beamcast::codegen

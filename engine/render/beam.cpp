@@ -113,7 +113,7 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
       cso.defines.emplace_back("BC_CAST_LAST", std::to_string(last));
       cso.defines.emplace_back("BC_CAST_REFILL", ctx.subgroup_ballot() ? "1" : "0");
       std::vector<Evaluator> evs = {Evaluator::Interval};
-      if (mv) evs.push_back(Evaluator::IntervalGradient);
+      if (mv) evs.insert(evs.end(), {Evaluator::IntervalGradient, Evaluator::PointBound});
       cast_[mv][last] = build("beam/cast.comp", evs, {kU, kS, kS, kS, kS, kS}, "cast", cso);
     }
   args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args", so);
@@ -146,7 +146,7 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     const bool search = b.pass == 2 || b.pass == 5;
     sso.defines.emplace_back("BC_RAY_MEAN_VALUE", search ? "1" : "0");
     std::vector<Evaluator> evs = {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient};
-    if (search) evs.push_back(Evaluator::IntervalGradient);
+    if (search) evs.insert(evs.end(), {Evaluator::IntervalGradient, Evaluator::PointBound});
     *b.kernel = build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS}, b.name, sso);
   }
   // Per grid, then per probed grid's cast queue.

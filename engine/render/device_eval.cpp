@@ -23,11 +23,14 @@ DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluato
                      : which == Evaluator::IntervalGradient   ? "4"
                      : which == Evaluator::Gradient           ? "2"
                      : which == Evaluator::Point              ? "1"
+                     : which == Evaluator::PointBound         ? "6"
                                                               : "0";
   o.defines.emplace_back("BC_EVAL_MODE", mode);
-  std::vector<Evaluator> evs = which == Evaluator::IntervalGradient
-                                   ? std::vector<Evaluator>{Evaluator::Interval, Evaluator::IntervalGradient}
-                                   : std::vector<Evaluator>{which};
+  std::vector<Evaluator> evs =
+      which == Evaluator::IntervalGradient
+          ? std::vector<Evaluator>{Evaluator::Interval, Evaluator::IntervalGradient, Evaluator::PointBound}
+      : which == Evaluator::PointBound ? std::vector<Evaluator>{Evaluator::Interval, Evaluator::PointBound}
+                                       : std::vector<Evaluator>{which};
   PassKernel k = build_pass_kernel(ctx, e, "eval/eval.comp", evs, o,
                                    {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                                     VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
@@ -105,6 +108,16 @@ std::vector<float> DeviceEvaluator::points(const std::vector<glm::vec3>& pts) {
   run(in, static_cast<uint32_t>(pts.size()), out);
   std::vector<float> r(out.size());
   for (size_t i = 0; i < out.size(); ++i) r[i] = out[i].x;
+  return r;
+}
+
+std::vector<glm::vec2> DeviceEvaluator::point_bounds(const std::vector<glm::vec3>& pts) {
+  if (which_ != Evaluator::PointBound) throw Error(ErrorKind::Internal, "not a point-bound evaluator");
+  std::vector<glm::vec4> in(pts.size()), out;
+  for (size_t i = 0; i < pts.size(); ++i) in[i] = glm::vec4(pts[i], 0.0f);
+  run(in, static_cast<uint32_t>(pts.size()), out);
+  std::vector<glm::vec2> r(out.size());
+  for (size_t i = 0; i < out.size(); ++i) r[i] = {out[i].x, out[i].y};
   return r;
 }
 

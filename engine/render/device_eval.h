@@ -35,6 +35,8 @@ class DeviceEvaluator {
   // Point mode: F(p); gradient mode: (F, dF/dx, dF/dy, dF/dz).
   std::vector<float> points(const std::vector<glm::vec3>& pts);
   std::vector<glm::vec4> gradients(const std::vector<glm::vec3>& pts);
+  // Point-bound mode: F's enclosure at each point, (+inf, -inf) if undefined.
+  std::vector<glm::vec2> point_bounds(const std::vector<glm::vec3>& pts);
   double compile_ms() const { return compile_ms_; }
   bool spirv_from_cache() const { return from_cache_; }
   double last_device_ms() const { return last_device_ms_; }

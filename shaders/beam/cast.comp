@@ -61,7 +61,6 @@ struct BeamRays {
   vec2 ax, ay, az, bx, by, bz;
   vec3 ma, mb;  // the magnitudes of A's and B's coordinates (for ray_box)
 };
-float iv_mag(vec2 a) { return max(abs(a.x), abs(a.y)); }
 BeamRays beam_rays(vec2 SX, vec2 SY) {
   vec3 e = g_eye, f = g_forward, lat0 = g_lat0, lat1 = g_lat1;
   vec2 ox = i_add(i_mul_s(SX, lat0.x), i_mul_s(SY, lat1.x));
@@ -147,7 +146,18 @@ vec2 prod_i(vec2 a, vec2 b) {
   vec4 p = a.xxyy * b.xyxy;
   return vec2(min(min(p.x, p.y), min(p.z, p.w)), max(max(p.x, p.y), max(p.z, p.w)));
 }
-vec2 mean_value_in_beam(vec2 W, BeamRays br, BeamCentre c, IG g) {
+// G(m) = F(q) at the exact centre q = P^-1(m) (inside the piece's box B0
+// = X0 x Y0 x Z0, and inside the tiny box T = ray_box at m_w): F at a float
+// point p of T and B0 (iv_point_in: so the segment from p to q lies in
+// B0), where F(q) = F(p) + grad F(xi) . (q - p) with grad F(xi)
+// in g: F(q) is within F(p)'s point bound and sum |g_i| width(T_i). The
+// point bound is a float evaluation and its rounding error (a polynomial:
+// one float op and one magnitude op per node where the interval evaluation
+// on T took 2-9): measured at 512^2 in a slow spell of the machine, one A/B
+// run, the casts of the 4-, 2- and 1-px grids took 4% less time (Barth
+// 26.1 -> 25.1 ms, Kummer 22.9 -> 22.1), Kummer's search pass 7.5 -> 6.6.
+// (Exact widening keeps the per-op reference: F over T.)
+vec2 mean_value_in_beam(vec2 W, BeamRays br, BeamCentre c, IG g, vec2 X0, vec2 Y0, vec2 Z0) {
   // An unbounded derivative: no form (and no 0 * inf in the products below).
   if (!(max(max(iv_mag(g.x), iv_mag(g.y)), iv_mag(g.z)) < IV_INF)) return IV_ENTIRE;
   vec3 l0 = g_lat0, l1 = g_lat1;
@@ -163,11 +173,22 @@ vec2 mean_value_in_beam(vec2 W, BeamRays br, BeamCentre c, IG g) {
   float r = upw(dw * hw + gr * (sw * c.hx) + gu * (sw * c.hy), 16.0, 8.0 * IV_MINN);
   if (isnan(r)) r = IV_INF;  // an unbounded derivative (inf * 0 cannot occur: every h > 0)
   // A tiny box around P^-1(m).
-  vec2 gm = bc_f_interval(ray_box(c.mr.ax, c.mr.bx, c.mr.ma.x, c.mr.mb.x, vec2(mw)),
-                          ray_box(c.mr.ay, c.mr.by, c.mr.ma.y, c.mr.mb.y, vec2(mw)),
-                          ray_box(c.mr.az, c.mr.bz, c.mr.ma.z, c.mr.mb.z, vec2(mw)));
+  vec2 TX = ray_box(c.mr.ax, c.mr.bx, c.mr.ma.x, c.mr.mb.x, vec2(mw)),
+       TY = ray_box(c.mr.ay, c.mr.by, c.mr.ma.y, c.mr.mb.y, vec2(mw)),
+       TZ = ray_box(c.mr.az, c.mr.bz, c.mr.ma.z, c.mr.mb.z, vec2(mw));
+#if BC_WIDEN_EXACT
+  vec2 gm = bc_f_interval(TX, TY, TZ);  // the per-op reference: F over T itself
   if (iv_is_empty(gm)) return IV_ENTIRE;
   return vec2(dn(gm.x - r), up(gm.y + r));
+#else
+  vec2 gm = bc_f_point_bound(iv_point_in(TX, TY, TZ, X0, Y0, Z0));
+  if (iv_is_empty(gm)) return IV_ENTIRE;
+  // 3 widths, 3 products and 3 sums of nonnegative terms, each within half
+  // an ulp of the total: 8 ulps more, and FLT_MIN per op for flushes.
+  float et = upw(iv_mag(g.x) * (TX.y - TX.x) + iv_mag(g.y) * (TY.y - TY.x) + iv_mag(g.z) * (TZ.y - TZ.x) + r, 8.0,
+                 8.0 * IV_MINN);
+  return vec2(dn(gm.x - et), up(gm.y + et));
+#endif
 }
 #endif
 
@@ -206,7 +227,7 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
   // bc_empty: F is undefined on the whole box (some node's argument lies
   // wholly outside its domain), so on the clipped box too.
   if (bc_empty || iv_is_empty(g.v) || !iv_has_zero(g.v)) return false;
-  vec2 range = mean_value_in_beam(W, br, c, g);
+  vec2 range = mean_value_in_beam(W, br, c, g, X0, Y0, Z0);
 #else
   vec2 range = bc_f_interval(X, Y, Z);
 #endif

@@ -39,9 +39,22 @@ vec2 f_on_segment(vec3 o, vec3 d, vec2 t) {
   if (iv_is_empty(f) || !iv_has_zero(f)) return f;
   vec2 dg = i_add(i_add(i_mul_s(g.x, d.x), i_mul_s(g.y, d.y)), i_mul_s(g.z, d.z));
   float m = 0.5 * (t.x + t.y);
-  vec2 gm = bc_f_interval(i_add(vec2(o.x), i_mul_s(vec2(m), d.x)), i_add(vec2(o.y), i_mul_s(vec2(m), d.y)),
-                          i_add(vec2(o.z), i_mul_s(vec2(m), d.z)));
+  // G(m) = F(q), q = o + m d exact, inside the segment's box B and the tiny
+  // box T around it: F at a float point of T and B plus |grad F(B)| times
+  // T's widths (as in cast.comp's mean_value_in_beam).
+  vec2 TX = i_add(vec2(o.x), i_mul_s(vec2(m), d.x)), TY = i_add(vec2(o.y), i_mul_s(vec2(m), d.y)),
+       TZ = i_add(vec2(o.z), i_mul_s(vec2(m), d.z));
+#if BC_WIDEN_EXACT
+  vec2 gm = bc_f_interval(TX, TY, TZ);  // the per-op reference: F over T itself
   if (iv_is_empty(gm)) return f;
+#else
+  vec2 gm = bc_f_point_bound(iv_point_in(TX, TY, TZ, X, Y, Z));
+  if (iv_is_empty(gm) || !(max(max(iv_mag(g.x), iv_mag(g.y)), iv_mag(g.z)) < IV_INF)) return f;
+  // 3 widths, 3 products, 2 sums of nonnegative terms: 8 ulps, FLT_MIN per op.
+  float et = upw(iv_mag(g.x) * (TX.y - TX.x) + iv_mag(g.y) * (TY.y - TY.x) + iv_mag(g.z) * (TZ.y - TZ.x), 8.0,
+                 8.0 * IV_MINN);
+  gm = vec2(dn(gm.x - et), up(gm.y + et));
+#endif
   vec2 mvf = i_add(gm, i_mul(dg, i_sub(t, vec2(m))));
   return vec2(max(f.x, mvf.x), min(f.y, mvf.y));
 #else

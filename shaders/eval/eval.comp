@@ -7,7 +7,8 @@
 // invariant), one store of their hull: measures evaluation, not memory;
 // 4: the mean-value form over a box (shaders/common/mvf.glsl), as mode 0;
 // 5: the interval gradient over a box (out: two vec4 per box, (v, dF/dx) and
-// (dF/dy, dF/dz), all empty where F is undefined on the whole box).
+// (dF/dy, dF/dz), all empty where F is undefined on the whole box);
+// 6: the point bound (in: one vec4 point; out: vec2 (lo, hi)).
 layout(local_size_x = kLocalSize1D) in;
 layout(std140, set = 0, binding = 0) uniform U { EvalParams ep; };
 layout(std430, set = 0, binding = 1) readonly buffer In { vec4 inputs[]; };
@@ -37,6 +38,8 @@ void main() {
   outputs[2 * i + 1] = vec4(g.y, g.z);
 #elif BC_EVAL_MODE == 2
   outputs[i] = bc_f_gradient(inputs[i].xyz);
+#elif BC_EVAL_MODE == 6
+  outputs[i] = vec4(bc_f_point_bound(inputs[i].xyz), 0.0, 0.0);
 #else
   vec4 lo = inputs[2 * i], hi = inputs[2 * i + 1];
   vec2 acc = IV_EMPTY;

@@ -43,6 +43,15 @@ bool iv_is_empty(vec2 a) { return !(a.x <= a.y); }
 bool iv_nonneg(float v) { uint b = floatBitsToUint(v); return (b >> 31) == 0u || (b & 0x7fffffffu) == 0u; }
 bool iv_nonpos(float v) { uint b = floatBitsToUint(v); return (b >> 31) == 1u || (b & 0x7fffffffu) == 0u; }
 bool iv_has_zero(vec2 a) { return a.x <= 0.0 && 0.0 <= a.y; }
+float iv_mag(vec2 a) { return max(abs(a.x), abs(a.y)); }
+// A float point of box T and of box B, given that they meet (both hold the
+// point some bound is about): T's midpoint clamped into T (rounding and
+// flushes aside it is in T) and then into B, which per axis keeps it in T.
+vec3 iv_point_in(vec2 TX, vec2 TY, vec2 TZ, vec2 BX, vec2 BY, vec2 BZ) {
+  vec3 lo = vec3(TX.x, TY.x, TZ.x), hi = vec3(TX.y, TY.y, TZ.y);
+  vec3 m = clamp(0.5 * (lo + hi), lo, hi);
+  return clamp(m, vec3(BX.x, BY.x, BZ.x), vec3(BX.y, BY.y, BZ.y));
+}
 
 // Move v down / up by `ulps` ulps of v plus `abs_err` (and FLT_MIN).
 float dnw(float v, float ulps, float abs_err) {
@@ -166,6 +175,15 @@ vec2 u_widen(vec2 v, float m, float c) {
 // A quantity the generator proved >= 0 (an even power, sums and products
 // of such): its lower bound no lower than 0.
 vec2 u_nonneg(vec2 v) { return vec2(max(v.x, 0.0), v.y); }
+// The same for the point arithmetic of bc_f_point_bound (one float per
+// quantity, the value at a float point): its magnitude bounds, and its
+// result widened into an interval.
+float u_mag_p(float a) { return max(abs(a), IV_MAG_FLOOR); }
+float u_mag_rebased_p(float s) { return abs(s) * (1.0 + 2.0 * IV_EPS) + 3.0 * IV_MAG_FLOOR; }
+vec2 u_widen_p(float v, float m, float c) {
+  float w = m * c;
+  return vec2(dnw(v, 1.0, w), upw(v, 1.0, w));
+}
 
 //@section div needs mul
 // Vulkan bounds division by 2.5 ulp for |divisor| in [2^-126, 2^126]. Divisor
