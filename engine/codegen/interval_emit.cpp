@@ -87,9 +87,26 @@ struct G {
   Q v, d[3];
 };
 
-class Emitter {
+// What both emitters share: the stream they write to, the numbering of
+// the names they declare (t0, t1, ...), and library calls returning IG.
+class EmitterBase {
  public:
-  explicit Emitter(std::ostringstream& os) : os_(os) {}
+  // A library call returning IG; its fields become quantities.
+  std::string emit_ig(const std::string& expr) {
+    std::string name = "g" + std::to_string(next_++);
+    os_ << "  IG " << name << " = " << expr << ";\n";
+    return name;
+  }
+
+ protected:
+  explicit EmitterBase(std::ostringstream& os) : os_(os) {}
+  std::ostringstream& os_;
+  int next_ = 0;
+};
+
+class Emitter : public EmitterBase {
+ public:
+  explicit Emitter(std::ostringstream& os) : EmitterBase(os) {}
 
   std::string glsl(const Q& q) const {
     if (!q.known) return q.var;
@@ -99,12 +116,6 @@ class Emitter {
     std::string name = "t" + std::to_string(next_++);
     os_ << "  vec2 " << name << " = " << expr << ";\n";
     return Q::glsl_var(name);
-  }
-  // A library call returning IG; its fields as quantities.
-  std::string emit_ig(const std::string& expr) {
-    std::string name = "g" + std::to_string(next_++);
-    os_ << "  IG " << name << " = " << expr << ";\n";
-    return name;
   }
   std::string pack(const G& g) const {
     return "IG(" + glsl(g.v) + ", " + glsl(g.d[0]) + ", " + glsl(g.d[1]) + ", " + glsl(g.d[2]) + ")";
@@ -161,10 +172,6 @@ class Emitter {
       if (!(a->d[c].is(0.0) && (!b || b->d[c].is(0.0)))) r.d[c] = Q::glsl_var(g + "." + "xyz"[c]);
     return true;
   }
-
- private:
-  std::ostringstream& os_;
-  int next_ = 0;
 };
 
 // The chain rule over the DAG, shared by the per-op and the deferred
@@ -327,11 +334,11 @@ struct DG {
   DQ v, d[3];
 };
 
-class DeferredEmitter {
+class DeferredEmitter : public EmitterBase {
  public:
   // `point`: the inputs are a float point (X, Y, Z floats), every quantity
   // a float, and the output F's enclosure there (bc_f_point_bound).
-  DeferredEmitter(std::ostringstream& os, double t, bool point = false) : os_(os), t_(t), point_(point) {}
+  DeferredEmitter(std::ostringstream& os, double t, bool point = false) : EmitterBase(os), t_(t), point_(point) {}
   bool failed = false;   // an op outside the polynomial set on an unknown operand
   double max_mag = 0.0;  // the largest magnitude bound at input magnitude T
 
@@ -486,11 +493,6 @@ class DeferredEmitter {
     q.exact = true;
     return q;
   }
-  std::string emit_ig(const std::string& expr) {
-    std::string name = "g" + std::to_string(next_++);
-    os_ << "  IG " << name << " = " << expr << ";\n";
-    return name;
-  }
   std::string pack_out(const DG& g) const {
     return "IG(" + out(g.v) + ", " + out(g.d[0]) + ", " + out(g.d[1]) + ", " + out(g.d[2]) + ")";
   }
@@ -517,10 +519,8 @@ class DeferredEmitter {
   }
 
  private:
-  std::ostringstream& os_;
   double t_;
   bool point_;
-  int next_ = 0;
   std::vector<std::string> guard_, guard_d_;
 };
 
