@@ -234,8 +234,12 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   const uint32_t queue_at_source = spp == 1 ? shading : 0u;
 
   constexpr uint32_t kNoPiece = 0xbf800000u;  // -1.0f: "no piece found" in the samples buffer
-  rec.fill(*samples_, kNoPiece);
-  if (work_map) rec.fill(*work_, 0);  // cells of beams never cast stay 0
+  // With one sample per pixel every sample a pass reads was written in this
+  // frame (the march and search passes read those of the pixels the last
+  // grid queued, which wrote them), so only the per-pixel pass of more
+  // samples, which reads them all, needs them cleared (0.2-0.5 ms at 512^2).
+  if (spp > 1) rec.fill(*samples_, kNoPiece, "clear samples");
+  if (work_map) rec.fill(*work_, 0, "clear work map");  // cells of beams never cast stay 0
   // Grids of beams up to probe_side samples wide (never the first grid) are
   // probed before they are cast: the probe reads the grid's queue, settles
   // the beams whose every sample's centre ray finds a root, and appends the

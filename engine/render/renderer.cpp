@@ -126,7 +126,7 @@ RenderResult Renderer::render(const Scene& scene) {
                        opts_.beam.probe_steps);
 
   vk::Recorder rec(ctx_);
-  rec.fill(*counters_, 0);
+  rec.fill(*counters_, 0, "clear counters");
   if (ray_) rec.dispatch(*ray_, {static_cast<uint32_t>(W), static_cast<uint32_t>(H), 1});
   else beam_->record(rec, *params_, *pixels_, *counters_, static_cast<uint32_t>(W), static_cast<uint32_t>(H), side,
                       opts_.work_map);

@@ -179,17 +179,17 @@ void Recorder::barrier() {
                        0, 1, &mb, 0, nullptr, 0, nullptr);
 }
 
-void Recorder::fill(const Buffer& b, uint32_t value) {
-  begin();
+void Recorder::fill(const Buffer& b, uint32_t value, const std::string& label) {
+  uint32_t q = begin_pass(label);
   vkCmdFillBuffer(cmd_, b.get(), 0, VK_WHOLE_SIZE, value);
-  barrier();
+  end_pass(q);
 }
 
-uint32_t Recorder::begin_pass(const Kernel& k, const std::string& label) {
+uint32_t Recorder::begin_pass(const std::string& name) {
   begin();
   if (names_.size() >= kMaxPasses) throw Error(ErrorKind::Internal, "too many passes in one submission");
   uint32_t q = static_cast<uint32_t>(names_.size());
-  names_.push_back(label.empty() ? k.name() : label);
+  names_.push_back(name);
   if (queries_.get()) vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_.get(), 2 * q);
   return q;
 }
@@ -209,7 +209,7 @@ void Recorder::bind(const Kernel& k, const void* push) {
 }
 
 void Recorder::dispatch(const Kernel& k, std::array<uint32_t, 3> threads, const void* push, const std::string& label) {
-  uint32_t q = begin_pass(k, label);
+  uint32_t q = begin_pass(label.empty() ? k.name() : label);
   bind(k, push);
   auto local = k.local_size();
   std::array<uint32_t, 3> groups;
@@ -225,7 +225,7 @@ void Recorder::dispatch(const Kernel& k, std::array<uint32_t, 3> threads, const 
 
 void Recorder::dispatch_indirect(const Kernel& k, const Buffer& args, VkDeviceSize offset, const void* push,
                                  const std::string& label) {
-  uint32_t q = begin_pass(k, label);
+  uint32_t q = begin_pass(label.empty() ? k.name() : label);
   bind(k, push);
   vkCmdDispatchIndirect(cmd_, args.get(), offset);
   end_pass(q);

@@ -76,7 +76,9 @@ class Recorder {
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
-  void fill(const Buffer& b, uint32_t value);  // vkCmdFillBuffer, then a barrier
+  // vkCmdFillBuffer, then a barrier; timed as a pass like a dispatch, so
+  // the frame's device time holds it.
+  void fill(const Buffer& b, uint32_t value, const std::string& label = "fill");
   // Dispatches enough groups to cover `threads` invocations, timed, then a
   // barrier so the next pass and the host see the results.
   void dispatch(const Kernel& k, std::array<uint32_t, 3> threads, const void* push = nullptr,
@@ -93,7 +95,7 @@ class Recorder {
  private:
   void barrier();
   void bind(const Kernel& k, const void* push);
-  uint32_t begin_pass(const Kernel& k, const std::string& label);
+  uint32_t begin_pass(const std::string& name);
   void end_pass(uint32_t q);
   const Context& ctx_;
   VkCommandBuffer cmd_ = VK_NULL_HANDLE;
