@@ -60,8 +60,8 @@ namespace {
 void check(const BeamOptions& bo) {
   if (bo.tile == 0 || (bo.tile & (bo.tile - 1)) != 0 || bo.tile > 1024)
     throw Error(ErrorKind::Usage, "beam tile size must be a power of two from 1 to 1024, got " + std::to_string(bo.tile));
-  if (!(bo.precision > 0.0f) || !(bo.window >= 0.0f))
-    throw Error(ErrorKind::Usage, "beam precision must be > 0 and window >= 0");
+  if (!(bo.precision > 0.0f) || !(bo.window >= 0.0f) || !(bo.coarse_precision > 0.0f))
+    throw Error(ErrorKind::Usage, "beam precision and coarse precision must be > 0 and window >= 0");
 }
 }  // namespace
 
@@ -102,7 +102,8 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   const uint32_t push = sizeof(gpu::BeamPass);
   auto build = [&](const char* pass, std::vector<Evaluator> evs, std::vector<VkDescriptorType> bindings,
                    const char* name, const ShaderOptions& opts) {
-    PassKernel k = build_pass_kernel(ctx, e, pass, evs, opts, std::move(bindings), name, push);
+    ShaderOptions o2 = opts; if (getenv("BC_V")) o2.defines.emplace_back("BC_V", getenv("BC_V"));  // TEMP-AB
+    PassKernel k = build_pass_kernel(ctx, e, pass, evs, o2, std::move(bindings), name, push);
     from_cache_ = from_cache_ && k.spirv_from_cache;
     return std::move(k.kernel);
   };

@@ -16,6 +16,13 @@ struct BeamOptions {
   // A piece is small when its depth extent is at most this many times the
   // beam's width at that depth (DESIGN.md §1 "precision limit").
   float precision = 1.0f;
+  // Grids of beams wider than one sample stop at this fraction of it: their
+  // pieces are where their children (and the probe) start, so a tighter
+  // piece saves those steps. Measured at 512^2 against 1 (frames
+  // interleaved, two runs): Barth 5-9% and Kummer 5-7% faster frames (the
+  // probe's point evaluations -14%, interval evaluations -6%), torus,
+  // tangle and blobs level; 0.35 and per-level 1/side no better.
+  float coarse_precision = 0.5f;
   // The last level's centre ray looks for the root up to this many piece
   // depths past the piece (a thinner feature gets the piece's middle). At
   // grazing incidence the surface's depth varies across a pixel by many

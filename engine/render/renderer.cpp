@@ -122,7 +122,7 @@ RenderResult Renderer::render(const Scene& scene) {
   wmax = wmax + 1e-6 * std::fabs(wmax) + 1e-30;
   fp.tol = gpu::vec4(static_cast<float>(opts_.depth_tol), static_cast<float>(opts_.budget),
                      static_cast<float>(wmin), static_cast<float>(wmax));
-  fp.beam = gpu::vec4(opts_.beam.precision, opts_.beam.window, opts_.beam.mean_value_max_side * side,
+  fp.beam = gpu::vec4(opts_.beam.precision, opts_.beam.window, opts_.beam.coarse_precision * opts_.beam.precision,
                        opts_.beam.probe_steps);
 
   vk::Recorder rec(ctx_);

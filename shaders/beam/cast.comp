@@ -13,7 +13,10 @@
 // the root. A piece is small at the beam's precision limit: its depth extent
 // is at most `precision` times the beam's width at that depth, since
 // bisecting further in depth no longer tightens the world box. The first
-// small piece that passes is the beam's approximation of the surface.
+// small piece that passes is the beam's approximation of the surface. (Grids
+// above the last stop at BeamOptions::coarse_precision of that, half: their
+// pieces are only where their children start, and a tighter start saves
+// the children's and the probe's steps.)
 // On beams up to BeamOptions::mean_value_max_side samples wide (their own
 // pipeline, BC_CAST_MEAN_VALUE: the inlined interval-gradient code slows
 // every iteration of the search, so the host casts wider beams with a
@@ -242,6 +245,7 @@ struct Beam {
   BeamRays br;
   BeamCentre centre;  // mean-value grids only
   float slope, w1, lo, seg_len, span;
+  float prec;  // this grid's precision-limit factor (fp.beam.x on the last grid, fp.beam.z above)
   uint index, n, iter, evals0;  // index in this grid; evals0: the invocation's evaluation count when it started
   vec2 piece;
 };
@@ -275,8 +279,10 @@ Beam start_beam(uint i) {
   float w0 = max(w_start, g_depths.x);
   b.w1 = g_depths.y;
   // First segment: the whole range on the first grid; for a child, its
-  // parent's piece (twice the child's precision-limit extent at w0).
-  b.seg_len = bp.level.z == 1u ? b.w1 - w0 : 2.0 * fp.beam.x * (fp.eye.w != 0.0 ? b.slope : b.slope * max(w0, 0.0));
+  // parent's piece (its parent, a grid wider than one sample, stops at
+  // precision fp.beam.z of its width, twice the child's).
+  b.seg_len = bp.level.z == 1u ? b.w1 - w0 : 2.0 * fp.beam.z * (fp.eye.w != 0.0 ? b.slope : b.slope * max(w0, 0.0));
+  b.prec = bp.level.y > 1u ? fp.beam.z : fp.beam.x;
   b.lo = w0;
   b.span = min(b.seg_len, b.w1 - w0);
   b.n = 1u;
@@ -300,7 +306,7 @@ bool search_step(inout Beam b) {
   }
   if (piece_may_hold_surface(vec2(dn(wa), up(wb)), b.br, b.centre)) {
     float width = fp.eye.w != 0.0 ? b.slope : b.slope * max(wa, 0.0);
-    if (w <= fp.beam.x * width || level >= kMaxSearchLevel) {
+    if (w <= b.prec * width || level >= kMaxSearchLevel) {
       b.piece = vec2(wa, wb);
       return true;
     }

@@ -89,9 +89,8 @@ struct FrameParams {
                     // z, w: smallest and largest view depth of the scene box's corners
   vec4 beam;        // x: precision-limit factor (a piece is small when its depth extent
                     //    is at most x times the beam's width there); y: centre-ray window;
-                    // z: beams up to this many samples wide confirm pieces with the
-                    //    mean-value form (0: never; the host picks the cast pipeline
-                    //    by it, the shaders do not read it)
+                    // z: the factor for grids of beams wider than one sample
+                    //    (BeamOptions::coarse_precision times x)
 };
 
 // Push constants of one beam-casting pass (shaders/beam/cast.comp, args.comp).
