@@ -102,8 +102,7 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   const uint32_t push = sizeof(gpu::BeamPass);
   auto build = [&](const char* pass, std::vector<Evaluator> evs, std::vector<VkDescriptorType> bindings,
                    const char* name, const ShaderOptions& opts) {
-    ShaderOptions o2 = opts; if (getenv("BC_V")) o2.defines.emplace_back("BC_V", getenv("BC_V"));  // TEMP-AB
-    PassKernel k = build_pass_kernel(ctx, e, pass, evs, o2, std::move(bindings), name, push);
+    PassKernel k = build_pass_kernel(ctx, e, pass, evs, opts, std::move(bindings), name, push);
     from_cache_ = from_cache_ && k.spirv_from_cache;
     return std::move(k.kernel);
   };
