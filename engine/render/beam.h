@@ -19,9 +19,10 @@ struct BeamOptions {
   // Grids of beams wider than one sample stop at this fraction of it: their
   // pieces are where their children (and the probe) start, so a tighter
   // piece saves those steps. Measured at 512^2 against 1 (frames
-  // interleaved, two runs): Barth 5-9% and Kummer 5-7% faster frames (the
-  // probe's point evaluations -14%, interval evaluations -6%), torus,
-  // tangle and blobs level; 0.35 and per-level 1/side no better.
+  // interleaved, ABBA runs of 15 frames): Barth 5.5% and Kummer 4.3%
+  // faster frames (the probe's point evaluations -14%, interval
+  // evaluations -7%), torus, tangle and blobs level; 0.25, 0.35 and
+  // per-level 1/side no better.
   float coarse_precision = 0.5f;
   // The last level's centre ray looks for the root up to this many piece
   // depths past the piece (a thinner feature gets the piece's middle). At
