@@ -12,7 +12,9 @@ vec2 bc_f_mean_value(vec2 X, vec2 Y, vec2 Z) {
   vec2 nat = g.v;
   vec3 m = vec3(0.5 * (X.x + X.y), 0.5 * (Y.x + Y.y), 0.5 * (Z.x + Z.y));
 #if BC_WIDEN_EXACT
-  vec2 fm = bc_f_interval(vec2(m.x), vec2(m.y), vec2(m.z));
+  // F over a box an ulp around m, not over [m, m]: on a box it can see is a
+  // point, lavapipe 22.3 returned [hi, lo] for -x * y with exact widening.
+  vec2 fm = bc_f_interval(vec2(dn(m.x), up(m.x)), vec2(dn(m.y), up(m.y)), vec2(dn(m.z), up(m.z)));
 #else
   vec2 fm = bc_f_point_bound(m);
 #endif
