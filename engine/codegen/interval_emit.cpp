@@ -27,7 +27,9 @@
 // powers, and the casts that use it run in about half the time.
 // Polynomial formulas then also defer their rounding (see DeferredEmitter
 // below): outside BC_WIDEN_EXACT, the evaluator is emitted twice, the
-// deferred body first.
+// deferred body first. The same emitter in a point mode (one float per
+// quantity) gives bc_f_point_bound, F at a float point with its a priori
+// rounding error: the mean-value form's centre value.
 #include "codegen/interval_emit.h"
 
 #include <cmath>
