@@ -250,7 +250,6 @@ class DevicePointBound : public ::testing::TestWithParam<int> {};
 
 TEST_P(DevicePointBound, ExactValueLiesInTheBoundNoWiderThanTheIntervalOne) {
   const Case& c = kCases[GetParam()];
-  const bool exact = false;
   Expr e = parse(c.formula);
   ShaderOptions so;
   DeviceEvaluator pb(test::device(), e, Evaluator::PointBound, so), iv(test::device(), e, Evaluator::Interval, so);
@@ -288,7 +287,7 @@ TEST_P(DevicePointBound, ExactValueLiesInTheBoundNoWiderThanTheIntervalOne) {
       first_loose = buf;
     }
   }
-  EXPECT_EQ(violations, 0) << c.name << " (" << c.formula << ", widen " << (exact ? "exact" : "fast")
+  EXPECT_EQ(violations, 0) << c.name << " (" << c.formula << ", fast widening"
                            << "): " << violations << " of " << defined << " points; first: " << first;
   EXPECT_EQ(looser, 0) << c.name << ": " << looser << " bounds wider than the interval evaluator's; first: "
                        << first_loose;
