@@ -29,15 +29,17 @@
 // (hits and march, up to a pixel each: twice the capacity bounds both).
 // Expensive, long-lived: the pipelines (per formula). Per image size:
 // the queue, samples and argument buffers and the descriptor sets. Per frame:
-// the frame parameters and the recorded command buffer. Shading runs in four
-// passes: every pixel (the background), then, indirect and compacted, the
-// hits at the probe's roots, those with a cast piece to march from, and the
-// few whose centre ray needs the interval search, so each runs on full
-// subgroups and only with the code it needs. With one sample per pixel the
-// probe queues its pixels as it settles them, and the last grid writes one
-// march entry per beam at the beam's index (the march skips the empty
-// ones), which keeps the grid's order though refills finish beams out of
-// it; with more, the per-pixel pass queues them from the samples. The
+// the frame parameters and the recorded command buffer. The pixel buffer is
+// filled with zeros, the background (see Pixel), and shading writes only
+// the hit pixels, in up to four passes: every pixel (queuing the hits from
+// the samples), then, indirect and compacted, the hits at the probe's
+// roots, those with a cast piece to march from, and the few whose centre
+// ray needs the interval search, so each runs on full subgroups and only
+// with the code it needs. With one sample per pixel there is no per-pixel
+// pass: the probe queues its pixels as it settles them, and the last grid
+// writes one march entry per beam at the beam's index (the march skips the
+// empty ones), which keeps the grid's order though refills finish beams
+// out of it. The
 // casts come in four pipelines, with or without the mean-value form, and
 // for the last grid or the others (which push children): lavapipe runs
 // every branch's code on every lane, so code a grid cannot take still costs.
@@ -121,7 +123,7 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   if (probe_limit_ > 0)
     probe_ = build("beam/probe.comp", {Evaluator::Point, Evaluator::Gradient}, {kU, kS, kS, kS, kS, kS}, "probe", so);
   // Shading (shaders/beam/shade.comp): every pixel (queuing from the
-  // samples; with one sample per pixel, the background only), the hits at
+  // samples; not run with one sample per pixel), the hits at
   // the probe's roots, the march, the interval search (confirmed by the
   // mean-value form along the ray). The hits pass is built per samples
   // per pixel side (1 or 2: straight-line code, 1.4-2.2x as fast as loops
@@ -132,7 +134,6 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     const char* name;
   };
   const ShadeBuild shade_builds[] = {{0, 2, &shade_pixels_, "shade"},
-                                     {4, 0, &shade_clear_, "shade"},
                                      {3, 1, &shade_hits_[0], "shade hits"},
                                      {3, 2, &shade_hits_[1], "shade hits"},
                                      {1, 0, &shade_march_, "shade march"},
@@ -217,7 +218,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
       for (auto& k : by_last) k->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     args_kernel_->bind({&counters, args_.get()});
     if (probe_) probe_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
-    for (vk::Kernel* k : {shade_pixels_.get(), shade_clear_.get(), shade_hits_[0].get(), shade_hits_[1].get(), shade_march_.get(),
+    for (vk::Kernel* k : {shade_pixels_.get(), shade_hits_[0].get(), shade_hits_[1].get(), shade_march_.get(),
                           shade_search_.get(), shade_search_refill_.get()})
       if (k) k->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});
     bound_params_ = &params;
@@ -239,6 +240,11 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   // grid queued, which wrote them), so only the per-pixel pass of more
   // samples, which reads them all, needs them cleared (0.2-0.5 ms at 512^2).
   if (spp > 1) rec.fill(*samples_, kNoPiece, "clear samples");
+  // Shading writes only the hit pixels; the rest stay zero, which reads as
+  // the background (Pixel in shaders/common/types.h). Measured at 512^2,
+  // 1 bpp: the fill takes 1.1 ms where a pass writing the background to
+  // every pixel took 3.5, the same frames bit for bit.
+  rec.fill(pixels, 0, "clear pixels");
   if (work_map) rec.fill(*work_, 0, "clear work map");  // cells of beams never cast stay 0
   // Grids of beams up to probe_side samples wide (never the first grid) are
   // probed before they are cast: the probe reads the grid's queue, settles
@@ -305,18 +311,17 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
       args_pass(gpu::kCounterQueue + l + 1, l + 1, probed(l + 1) ? next * next : 0u, capacity,
                 probed(l + 1) ? 0u : cast_groups_);
   }
-  // Shading: every pixel (the background; with more than one sample per
-  // pixel it also queues the hits at the probe's roots and the pixels to
-  // march); the hits; the march, which queues the pixels to search (at
-  // capacity, free since the last grid). Each count becomes the next pass's
-  // indirect arguments.
+  // Shading: with more than one sample per pixel, every pixel (queuing the
+  // hits at the probe's roots and the pixels to march); the hits; the
+  // march, which queues the pixels to search (at capacity, free since the
+  // last grid). Each count becomes the next pass's indirect arguments.
   gpu::BeamPass sp{};
   sp.level = glm::uvec4(0, 1, 0, 1);
   sp.queue = glm::uvec4(0, shading + pixel_count, capacity, shading);
   sp.grid.w = capacity;
   sp.work = glm::uvec4(work_map ? 1u : 0u, offsets[levels + 1], width, 0);
   sp.slots = glm::uvec4(0, gpu::kCounterQueue + gpu::kMarchSlot, gpu::kCounterQueue + gpu::kShadeSlot, 0);
-  rec.dispatch(spp == 1 ? *shade_clear_ : *shade_pixels_, {width, height, 1}, &sp, "shade");
+  if (spp > 1) rec.dispatch(*shade_pixels_, {width, height, 1}, &sp, "shade");
   args_pass(gpu::kCounterQueue + gpu::kShadeSlot, gpu::kShadeSlot, 0, capacity, 0);
   sp.queue = glm::uvec4(shading, 0, capacity, 0);
   sp.slots = glm::uvec4(gpu::kCounterQueue + gpu::kShadeSlot, 0, 0, 0);

@@ -94,10 +94,10 @@ class BeamScheduler {
   // The casts: [mean-value form][last grid] (BC_CAST_MEAN_VALUE, BC_CAST_LAST).
   std::unique_ptr<vk::Kernel> cast_[2][2];
   std::unique_ptr<vk::Kernel> args_kernel_, probe_;
-  // Shading: every pixel (queuing hits from the samples; or, with one
-  // sample per pixel, only the background), the hits at the probe's roots
-  // (at 1 and 2 samples per pixel side), the march, the interval search.
-  std::unique_ptr<vk::Kernel> shade_pixels_, shade_clear_, shade_hits_[2], shade_march_, shade_search_;
+  // Shading: every pixel (queuing hits from the samples; more than one
+  // sample per pixel only), the hits at the probe's roots (at 1 and 2
+  // samples per pixel side), the march, the interval search.
+  std::unique_ptr<vk::Kernel> shade_pixels_, shade_hits_[2], shade_march_, shade_search_;
   std::unique_ptr<vk::Kernel> shade_search_refill_;  // one sample per pixel, refilling (needs subgroup ballots)
   std::unique_ptr<vk::Buffer> queue_, samples_, args_;
   // The work map: one cell per beam of each grid, one per sample for the

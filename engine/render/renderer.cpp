@@ -143,6 +143,15 @@ RenderResult Renderer::render(const Scene& scene) {
   f.normal.resize(3 * n);
   const gpu::Pixel* px = pixels_->as<gpu::Pixel>();
   for (size_t i = 0; i < n; ++i) {
+    if (px[i].rgba.w == 0.0f) {  // a miss, whatever else it holds (see Pixel); a NaN coverage shows
+      f.rgba[4 * i + 0] = fp.background.x;
+      f.rgba[4 * i + 1] = fp.background.y;
+      f.rgba[4 * i + 2] = fp.background.z;
+      f.rgba[4 * i + 3] = 0.0f;
+      f.depth[i] = INFINITY;
+      f.normal[3 * i + 0] = f.normal[3 * i + 1] = f.normal[3 * i + 2] = 0.0f;
+      continue;
+    }
     std::memcpy(&f.rgba[4 * i], &px[i].rgba, 16);
     f.depth[i] = px[i].zn.x;
     f.normal[3 * i + 0] = px[i].zn.y;

@@ -14,17 +14,19 @@
 // the box's far side. Where the centre ray finds no root at all (a feature
 // thinner than the beam), the piece's middle is the depth. Coverage is the
 // fraction of hit samples, the colour the coverage-weighted shade over the
-// background.
+// background. Only pixels with a hit sample are written: the host fills
+// the pixel buffer with zeros first, and a pixel of coverage 0 is the
+// background (Pixel in shaders/common/types.h).
 //
 // Four passes, each its own pipeline holding only the code it runs
 // (BC_SHADE_PASS): lavapipe runs all the code a shader holds on every lane,
 // whatever the lanes' branches take (measured: the march compiled out of
 // the per-pixel pass made it 10 ms faster at 512^2), and divergence costs
 // per subgroup. In the order they run:
-//  0: every pixel (2D grid): the background is written; a pixel with a
-//     cast piece is appended to the march queue, the others to the hits
-//     queue. With one sample per pixel, pass 4 instead: the background
-//     everywhere, as the probe and the last grid queued the hits;
+//  0: every pixel (2D grid): a pixel with a cast piece is appended to the
+//     march queue, the others with a hit sample to the hits queue. With one
+//     sample per pixel there is no pass 0: the probe and the last grid
+//     queued the hits;
 //  3: the hits queue (1D, indirect): shading at the probe's roots;
 //  1: the march queue: the march along the centre ray; a pixel whose march
 //     finds no sign change goes on to the search queue;
@@ -58,8 +60,9 @@ layout(std430, set = 0, binding = 3) readonly buffer S { vec2 samples[]; };
 // bp.slots.y, and by pass 0 at bp.queue.w counting in slot bp.slots.z.
 layout(std430, set = 0, binding = 4) buffer Q { uvec2 queue[]; };
 // Work map (bp.work.x == 1): per pixel, shading's interval evaluations at
-// bp.work.y and its point evaluations one image further; pass 0 (or 4) sets them,
-// the later passes add their own (each pixel has one writer per pass).
+// bp.work.y and its point evaluations one image further; pass 0 sets them (with
+// one sample per pixel the host's fill does), the later passes add their own
+// (each pixel has one writer per pass).
 layout(std430, set = 0, binding = 5) buffer Wk { uint work[]; };
 layout(push_constant) uniform P { BeamPass bp; };
 
@@ -70,7 +73,7 @@ void flush_work(uvec2 px) {
   flush_counters();
   if (bp.work.x != 1u) return;
   uint k = bp.work.y + px.y * fp.size.x + px.x, n = fp.size.x * fp.size.y;
-  if (BC_SHADE_PASS != 0 && BC_SHADE_PASS != 4) {  // not the pixel's first pass
+  if (BC_SHADE_PASS != 0) {  // not the pixel's first pass
     work[k] += g_interval_evals;
     work[k + n] += g_point_evals;
   } else {
@@ -91,9 +94,6 @@ bool append(uint offset, uint slot, uvec2 px) {
   queue[offset + at] = uvec2(px.y * fp.size.x + px.x, 0u);
   return true;
 }
-
-// A pixel with no hit sample.
-Pixel background_pixel() { return Pixel(vec4(fp.background.xyz, 0.0), vec4(uintBitsToFloat(0x7f800000u), vec3(0.0))); }
 
 // Where sample k (row by row) of a pixel with s x s samples lies in it.
 vec2 sample_offset(uint k, uint s) { return (vec2(k % s, k / s) + 0.5) / float(s); }
@@ -205,30 +205,20 @@ bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
   return true;
 }
 
-#if BC_SHADE_PASS == 4
-// Pass 4, with one sample per pixel: every pixel starts as the background;
-// the probe and the last grid queued the hit pixels as they settled them
-// (shaders/common/beam_samples.glsl), so this pass reads nothing.
-void main() {
-  uvec2 px = gl_GlobalInvocationID.xy;
-  if (px.x >= fp.size.x || px.y >= fp.size.y) return;
-  pixels[px.y * fp.size.x + px.x] = background_pixel();
-  flush_work(px);
-}
-#elif BC_SHADE_PASS == 0
-// Pass 0: a pixel with no hit sample is the background, written here; one
-// with a cast piece goes to the march queue (bp.queue.y, counted in slot
-// bp.slots.y), the others (every hit sample a root the probe found) to the
-// hits queue (bp.queue.w, slot bp.slots.z). This pass runs no evaluator:
-// lavapipe runs all of a shader's code on every lane, so shading the
-// hits in the same pass cost every background pixel the gradient's and the
-// shade's code. (Reading the samples is most of this pass's time: with one
-// sample per pixel, pass 4 replaces it.)
+#if BC_SHADE_PASS == 0
+// Pass 0: a pixel with a cast piece goes to the march queue (bp.queue.y,
+// counted in slot bp.slots.y), one whose every hit sample is a root the
+// probe found to the hits queue (bp.queue.w, slot bp.slots.z); one with no
+// hit sample stays the background the host's fill left. This pass runs no
+// evaluator: lavapipe runs all of a shader's code on every lane, so shading
+// the hits in the same pass cost every background pixel the gradient's and
+// the shade's code. (Reading the samples is most of this pass's time: with
+// one sample per pixel it does not run.)
 void main() {
   uvec2 px = gl_GlobalInvocationID.xy;
   if (px.x >= fp.size.x || px.y >= fp.size.y) return;
 #if BC_SHADE_SPP != 2
-#error "pass 0 runs with 2 samples per pixel side (with 1, pass 4 replaces it)"
+#error "pass 0 runs with 2 samples per pixel side (with 1, the probe and the last grid queue the hits)"
 #endif
   // Straight-line reads of the four samples (loops over them on the
   // uniform samples per side took 8-30% longer: Kummer 17.3 -> 11.7 ms at
@@ -238,9 +228,9 @@ void main() {
   bool hit = p00.x >= 0.0 || p10.x >= 0.0 || p01.x >= 0.0 || p11.x >= 0.0;
   bool cast_piece = is_cast_piece(p00) || is_cast_piece(p10) || is_cast_piece(p01) || is_cast_piece(p11);
   bool queued = hit && append(cast_piece ? bp.queue.y : bp.queue.w, cast_piece ? bp.slots.y : bp.slots.z, px);
-  if (!queued)
+  if (hit && !queued)
     // (A full queue, which cannot happen, leaves a hit pixel flat: the surface colour, covered.)
-    pixels[px.y * fp.size.x + px.x] = hit ? Pixel(vec4(fp.color.xyz, 1.0), vec4(0.0, 0.0, 0.0, 1.0)) : background_pixel();
+    pixels[px.y * fp.size.x + px.x] = Pixel(vec4(fp.color.xyz, 1.0), vec4(0.0, 0.0, 0.0, 1.0));
   flush_work(px);
 }
 #elif BC_SHADE_PASS == 5
