@@ -19,9 +19,12 @@
 // and appends its children to the other; a one-invocation pass turns the
 // appended count into the next grid's indirect dispatch arguments, clamped to
 // the queue's capacity. The capacity is the number of cells of the finest
-// grid (sized from the image at run time), which bounds every grid, so the
-// queue cannot overflow; should it anyway, a child's samples get its parent's
-// piece (a coarser, still conservative answer) and the stats count it. A
+// grid (sized from the image at run time), which bounds every grid, and each
+// cell has one parent, which pushes it once, so no queue is ever full. (A
+// push past the capacity, a broken invariant, is not stored; the argument
+// pass counts it, and Renderer::render throws rather than return the
+// incomplete frame. A fallback in the pushing passes cost 5-10% of the
+// casts' time on lavapipe, which runs the code of branches no lane takes.) A
 // probed grid reads its queue in the probe, which appends the beams it did
 // not settle to a cast queue (a third region of a quarter of the capacity:
 // a grid of 2-sample beams has no more; on the last grid the free half),
@@ -228,9 +231,14 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   levels_ = levels;
   tiles_ = tiles_x * tiles_y;
   // Shading's pixel queues: hits at `shading`, march width * height further.
-  // With one sample per pixel the probe and the last grid fill them as they
-  // settle samples (work.w, shaders/common/beam_samples.glsl); otherwise
-  // shading's pass 0 does, from every pixel's samples.
+  // With one sample per pixel (work.w != 0) the passes that settle a sample
+  // queue its pixel themselves, so no shading pass reads every pixel's
+  // sample (on lavapipe, reading them took most of a per-pixel pass's
+  // time): the probe its roots to the hits queue, and the last grid one
+  // march entry per beam it casts, at the beam's index (cast.comp's
+  // finish_beam). Each sample is settled once and the queues hold every
+  // pixel, so they are never full. With more samples, shading's pass 0
+  // queues the pixels from every pixel's samples.
   const uint32_t shading = 2 * capacity + cast_capacity_, pixel_count = width * height;
   const uint32_t queue_at_source = spp == 1 ? shading : 0u;
 
@@ -257,8 +265,12 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   probe_from_ = levels;
   for (uint32_t l = levels; l-- > 1;)
     if (probed(l)) probe_from_ = l;
-  auto args_pass = [&](uint32_t from_slot, uint32_t to_entry, uint32_t per_beam, uint32_t cap, uint32_t max_groups) {
+  // count_overflow: the pass counts the entries past `cap` (args.comp); one
+  // pass per counter does.
+  auto args_pass = [&](uint32_t from_slot, uint32_t to_entry, uint32_t per_beam, uint32_t cap, uint32_t max_groups,
+                       bool count_overflow = true) {
     gpu::BeamPass ap{};
+    ap.level.x = count_overflow ? 1u : 0u;
     ap.grid.x = max_groups;
     ap.grid.w = cap;
     ap.slots = glm::uvec4(0, from_slot, to_entry, per_beam);
@@ -333,7 +345,8 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   const uint32_t march_slot = spp > 1 ? gpu::kCounterQueue + gpu::kMarchSlot
                               : probed(last_level) ? gpu::kCounterProbeCast + last_level
                                                    : gpu::kCounterQueue + last_level;
-  args_pass(march_slot, gpu::kMarchSlot, 0, capacity, 0);
+  // (With one sample per pixel the last grid's argument pass counted its slot.)
+  args_pass(march_slot, gpu::kMarchSlot, 0, capacity, 0, spp > 1);
   sp.queue = glm::uvec4(shading + pixel_count, capacity, capacity, 0);
   sp.slots = glm::uvec4(march_slot, gpu::kCounterQueue + gpu::kSearchSlot, 0, 0);
   rec.dispatch_indirect(*shade_march_, *args_, gpu::kMarchSlot * sizeof(glm::uvec4), &sp, "shade march");

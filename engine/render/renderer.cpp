@@ -174,6 +174,11 @@ RenderResult Renderer::render(const Scene& scene) {
   s.compile_ms = compile_ms_;
   s.spirv_from_cache = from_cache_;
   s.overflows = c[gpu::kCounterOverflow];
+  // Every queue holds all the cells of its grid (BeamScheduler), so an entry
+  // with no room is a bug, and the frame lacks its pixels.
+  if (s.overflows > 0)
+    throw Error(ErrorKind::Internal, "beam caster: " + std::to_string(s.overflows) +
+                                         " queue entries found no room; the frame is incomplete");
   s.beams_per_level = beam_ ? beam_->beams_per_level(c) : std::vector<uint64_t>{static_cast<uint64_t>(n) * side * side};
   if (beam_) s.interval_evals_per_level = beam_->evals_per_level(c);
   if (beam_) s.probe_resolved = beam_->probe_resolved(c);

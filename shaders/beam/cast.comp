@@ -50,8 +50,6 @@ layout(std430, set = 0, binding = 3) buffer S { vec2 samples[]; };   // found pi
 layout(std430, set = 0, binding = 4) writeonly buffer Wk { uint work[]; };
 layout(push_constant) uniform P { BeamPass bp; };
 
-#include "common/beam_samples.glsl"
-
 uint g_interval_evals = 0u, g_mean_value_evals = 0u;
 #include "common/camera.glsl"
 vec3 g_lat0, g_lat1;  // k*a*r and k*u (the lateral steps of a ray per unit sx, sy), in float
@@ -348,15 +346,12 @@ void finish_beam(Beam b) {
     uvec2 k = 2u * b.cell + uvec2(c & 1u, c >> 1);
     if (k.x * child_side < bp.grid.y && k.y * child_side < bp.grid.z) kids[nk++] = k;
   }
+  // The queue holds every cell of the next grid, and each cell has one
+  // parent, so a push always finds room; one past the capacity would not be
+  // stored, and the next grid's argument pass counts it (args.comp).
   uint base = atomicAdd(counters[kCounterQueue + bp.level.x + 1u], nk);
-  for (uint c = 0u; c < nk; ++c) {
-    if (base + c < bp.queue.z) {
-      queue[bp.queue.y + base + c] = uvec2(kids[c].x | (kids[c].y << 16), floatBitsToUint(b.piece.x));
-    } else {
-      atomicAdd(counters[kCounterOverflow], 1u);
-      write_samples(kids[c] * child_side, child_side, b.piece);
-    }
-  }
+  for (uint c = 0u; c < nk; ++c)
+    if (base + c < bp.queue.z) queue[bp.queue.y + base + c] = uvec2(kids[c].x | (kids[c].y << 16), floatBitsToUint(b.piece.x));
 #endif
 }
 

@@ -35,7 +35,6 @@ layout(std430, set = 0, binding = 5) readonly buffer Cam { FrameParams cam; };
 layout(push_constant) uniform P { BeamPass bp; };
 
 #include "common/ray_common.glsl"
-#include "common/beam_samples.glsl"
 
 // The centre ray through sample `cell` (o + t d) and the first step of it,
 // from depth w0 at `steps` steps of the one-sample precision length, over
@@ -100,8 +99,8 @@ void main() {
   float root = settled && inside ? refine_sign_change(o, d, br.x, br.y, br.z, br.w) : -1.0;
   if (settled && inside) samples[cell.y * bp.grid.y + cell.x] = vec2(root, -1.0);
   // One sample per pixel: the settled pixels go to shading's hits queue
-  // (see shaders/common/beam_samples.glsl) with their root, so the hits
-  // pass reads no sample; one atomic per subgroup.
+  // (see BeamScheduler::record) with their root, so the hits pass reads no
+  // sample; one atomic per subgroup.
   uvec4 to_hits = subgroupBallot(settled && inside && bp.work.w != 0u);
   uint n_hits = subgroupBallotBitCount(to_hits), hits0 = 0u;
   if (subgroupElect() && n_hits > 0u) hits0 = atomicAdd(counters[kCounterQueue + kShadeSlot], n_hits);
@@ -117,14 +116,9 @@ void main() {
     return;
   }
   if (!first) return;
-  // The cast queue holds every beam of this grid, so it cannot be full; were
-  // it, the beam's samples are taken as hit over their whole depth range
-  // (counted).
+  // The cast queue holds every cell of this grid, and each is queued once,
+  // so it is never full; an entry past the capacity would not be stored,
+  // and the cast's argument pass counts it (args.comp).
   uint slot = atomicAdd(counters[bp.slots.y], 1u);
-  if (slot < bp.queue.z) {
-    queue[bp.queue.y + slot] = q;
-    return;
-  }
-  atomicAdd(counters[kCounterOverflow], 1u);
-  write_samples(origin, side, vec2(w0, g_depths.y));
+  if (slot < bp.queue.z) queue[bp.queue.y + slot] = q;
 }

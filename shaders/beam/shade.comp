@@ -83,14 +83,11 @@ void flush_work(uvec2 px) {
 }
 
 // Appends pixel px to the queue at `offset` counted in counter slot `slot`
-// (a queue that holds every pixel, so it cannot be full: false, counted, if
-// it were).
+// (a queue that holds every pixel, each appended once, so it is never full:
+// false if it were, and the next pass's argument pass counts it, args.comp).
 bool append(uint offset, uint slot, uvec2 px) {
   uint at = atomicAdd(counters[slot], 1u);
-  if (at >= bp.queue.z) {
-    atomicAdd(counters[kCounterOverflow], 1u);
-    return false;
-  }
+  if (at >= bp.queue.z) return false;
   queue[offset + at] = uvec2(px.y * fp.size.x + px.x, 0u);
   return true;
 }
