@@ -5,8 +5,9 @@
 // extension of the inverse projection, clipped to the scene box, and
 // discarded when F's interval over that box excludes 0 (root containment).
 //
-// Theory. Along depth, [w0, w1] is the root of a binary tree of pieces,
-// nearer half first. The depth-first search keeps its whole state in the
+// Theory. Along depth, [w0, w1] (the depths at which the beam can meet
+// the scene box, beam_box_depths, from its parent's piece on) is the root
+// of a binary tree of pieces, nearer half first. The depth-first search keeps its whole state in the
 // heap-numbered node n (root 1, children 2n, 2n+1): descend n <- 2n when a
 // piece passes the test and is not yet small; after a rejected piece strip the
 // trailing 1-bits of n and add one; the search ends when that carries back to
@@ -77,6 +78,31 @@ BeamRays beam_rays(vec2 SX, vec2 SY) {
   r.ma = vec3(iv_mag(r.ax), iv_mag(r.ay), iv_mag(r.az));
   r.mb = vec3(iv_mag(r.bx), iv_mag(r.by), iv_mag(r.bz));
   return r;
+}
+
+// The depths w >= 0 at which the beam's points A + w B can lie in the
+// scene box, one axis at a time (so an outer bound): on axis i the
+// coordinates form [a.x + w b.x, a.y + w b.y], which meets [lo, hi] where
+// w b.x <= hi - a.x and w b.y >= lo - a.y, a half-line each. Each bound
+// is rounded outward. Empty (x > y) where the beam misses the box.
+// (Against the box's depth range for every beam: 3-5% fewer evaluations
+// at 512^2 on the five benchmark scenes, none of the pieces beyond the
+// box's exit that the clip in piece_may_hold_surface rejected one by one.)
+vec2 beam_box_depths(BeamRays br) {
+  vec2 wr = vec2(0.0, IV_INF);
+  vec2 A[3] = vec2[3](br.ax, br.ay, br.az), B[3] = vec2[3](br.bx, br.by, br.bz);
+  for (int i = 0; i < 3; ++i) {
+    float lo = fp.box_lo[i], hi = fp.box_hi[i];
+    vec2 a = A[i], b = B[i];
+    float p = up(hi - a.x), q = dn(lo - a.y);
+    if (b.x > 0.0) wr.y = min(wr.y, up(p / b.x));
+    else if (b.x < 0.0) wr.x = max(wr.x, dn(p / b.x));
+    else if (p < 0.0) wr = vec2(1.0, 0.0);
+    if (b.y > 0.0) wr.x = max(wr.x, dn(q / b.y));
+    else if (b.y < 0.0) wr.y = min(wr.y, up(q / b.y));
+    else if (q > 0.0) wr = vec2(1.0, 0.0);
+  }
+  return wr;
 }
 
 // One coordinate of the box of A + w B over w in W (W >= 0), with ma, mb
@@ -274,8 +300,9 @@ Beam start_beam(uint i) {
 #if BC_CAST_MEAN_VALUE
   b.centre = beam_centre(b.SX, b.SY);
 #endif
-  float w0 = max(w_start, g_depths.x);
-  b.w1 = g_depths.y;
+  vec2 wb = beam_box_depths(b.br);
+  float w0 = max(max(w_start, g_depths.x), wb.x);
+  b.w1 = min(g_depths.y, wb.y);
   // First segment: the whole range on the first grid; for a child, its
   // parent's piece (its parent, a grid wider than one sample, stops at
   // precision fp.beam.z of its width, twice the child's).
