@@ -365,20 +365,24 @@ void finish_beam(Beam b) {
   if (b.piece.x >= 0.0) samples[pixel] = b.piece;
 #else
   if (b.piece.x < 0.0) return;  // background
-  // Push the children that lie in the image, together.
-  uint child_side = bp.level.y / 2u;
-  uvec2 kids[4];
-  uint nk = 0u;
-  for (uint c = 0u; c < 4u; ++c) {
-    uvec2 k = 2u * b.cell + uvec2(c & 1u, c >> 1);
-    if (k.x * child_side < bp.grid.y && k.y * child_side < bp.grid.z) kids[nk++] = k;
-  }
+  // Push the children that lie in the image, together, in row order:
+  // (x, y), then (x + 1, y) and (x, y + 1) where they lie in it, then
+  // (x + 1, y + 1). Straight-line stores: the loop over the children into
+  // a local array took Barth's 2-px cast (refilling: a finish at every
+  // refill) 0.5-0.8 ms longer at 512^2 (A/B, the same frames).
   // The queue holds every cell of the next grid, and each cell has one
   // parent, so a push always finds room; one past the capacity would not be
   // stored, and the next grid's argument pass counts it (args.comp).
-  uint base = atomicAdd(counters[kCounterQueue + bp.level.x + 1u], nk);
-  for (uint c = 0u; c < nk; ++c)
-    if (base + c < bp.queue.z) queue[bp.queue.y + base + c] = uvec2(kids[c].x | (kids[c].y << 16), floatBitsToUint(b.piece.x));
+  uint child_side = bp.level.y / 2u;
+  uvec2 k0 = 2u * b.cell;
+  bool ex = (k0.x + 1u) * child_side < bp.grid.y, ey = (k0.y + 1u) * child_side < bp.grid.z;
+  uint base = atomicAdd(counters[kCounterQueue + bp.level.x + 1u], (ex ? 2u : 1u) * (ey ? 2u : 1u));
+  uint at = bp.queue.y + base, end = bp.queue.y + bp.queue.z, start = floatBitsToUint(b.piece.x);
+  uint at2 = at + (ex ? 2u : 1u);  // where (x, y + 1) goes
+  if (at < end) queue[at] = uvec2(k0.x | (k0.y << 16), start);
+  if (ex && at + 1u < end) queue[at + 1u] = uvec2((k0.x + 1u) | (k0.y << 16), start);
+  if (ey && at2 < end) queue[at2] = uvec2(k0.x | ((k0.y + 1u) << 16), start);
+  if (ex && ey && at + 3u < end) queue[at + 3u] = uvec2((k0.x + 1u) | ((k0.y + 1u) << 16), start);
 #endif
 }
 
