@@ -7,11 +7,11 @@
 //
 // Theory. Along depth, [w0, w1] (the depths at which the beam can meet
 // the scene box, beam_box_depths, from its parent's piece on) is the root
-// of a binary tree of pieces, nearer half first. The depth-first search keeps its whole state in the
-// heap-numbered node n (root 1, children 2n, 2n+1): descend n <- 2n when a
-// piece passes the test and is not yet small; after a rejected piece strip the
-// trailing 1-bits of n and add one; the search ends when that carries back to
-// the root. A piece is small at the beam's precision limit: its depth extent
+// of a binary tree of pieces, nearer half first. The depth-first search
+// keeps its whole state in the heap-numbered node n (root 1, children 2n,
+// 2n+1): descend n <- 2n when a piece passes the test and is not yet
+// small; after a rejected piece strip the trailing 1-bits of n and add
+// one; the search ends when that carries back to the root. A piece is small at the beam's precision limit: its depth extent
 // is at most `precision` times the beam's width at that depth, since
 // bisecting further in depth no longer tightens the world box. The first
 // small piece that passes is the beam's approximation of the surface. (Grids
