@@ -5,19 +5,20 @@
 // extension of the inverse projection, clipped to the scene box, and
 // discarded when F's interval over that box excludes 0 (root containment).
 //
-// Theory. Along depth, [w0, w1] (the depths at which the beam can meet
-// the scene box, beam_box_depths, from its parent's piece on) is the root
-// of a binary tree of pieces, nearer half first. The depth-first search
-// keeps its whole state in the heap-numbered node n (root 1, children 2n,
-// 2n+1): descend n <- 2n when a piece passes the test and is not yet
-// small; after a rejected piece strip the trailing 1-bits of n and add
-// one; the search ends when that carries back to the root. A piece is small at the beam's precision limit: its depth extent
-// is at most `precision` times the beam's width at that depth, since
-// bisecting further in depth no longer tightens the world box. The first
-// small piece that passes is the beam's approximation of the surface. (Grids
-// above the last stop at BeamOptions::coarse_precision of that, half: their
-// pieces are only where their children start, and a tighter start saves
-// the children's and the probe's steps.)
+// Theory. Along depth, [w0, w1] (the depths at which the beam can meet the
+// scene box, beam_box_depths, from its parent's piece on) is the root of a
+// binary tree of pieces, nearer half first. The depth-first search keeps its
+// whole state in the heap-numbered node n (root 1, children 2n, 2n+1):
+// descend n <- 2n when a piece passes the test and is not yet small; after a
+// rejected piece strip the trailing 1-bits of n and add one; the search ends
+// when that carries back to the root. A piece is small at the beam's
+// precision limit: its depth extent is at most `precision` times the beam's
+// width at that depth, since bisecting further in depth no longer tightens
+// the world box. The first small piece that passes is the beam's
+// approximation of the surface. (Grids above the last stop at
+// BeamOptions::coarse_precision of that, half: their pieces are only where
+// their children start, and a tighter start saves the children's and the
+// probe's steps.)
 // On beams up to BeamOptions::mean_value_max_side samples wide (their own
 // pipeline, BC_CAST_MEAN_VALUE: the inlined interval-gradient code slows
 // every iteration of the search, so the host casts wider beams with a
