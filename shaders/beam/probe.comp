@@ -100,13 +100,16 @@ void main() {
   if (settled && inside) samples[cell.y * bp.grid.y + cell.x] = vec2(root, -1.0);
   // One sample per pixel: the settled pixels go to shading's hits queue
   // (see BeamScheduler::record) with their root, so the hits pass reads no
-  // sample; one atomic per subgroup.
+  // sample; one atomic per subgroup. The queue holds a pixel each (the
+  // sample grid's cells) and each is settled once; an entry past that
+  // would not be stored, and the hits pass's argument pass counts it.
   uvec4 to_hits = subgroupBallot(settled && inside && bp.work.w != 0u);
   uint n_hits = subgroupBallotBitCount(to_hits), hits0 = 0u;
   if (subgroupElect() && n_hits > 0u) hits0 = atomicAdd(counters[kCounterQueue + kShadeSlot], n_hits);
   hits0 = subgroupBroadcastFirst(hits0);
-  if (settled && inside && bp.work.w != 0u)
-    queue[bp.work.w + hits0 + subgroupBallotExclusiveBitCount(to_hits)] = uvec2(cell.y * bp.grid.y + cell.x, floatBitsToUint(root));
+  uint at_hits = hits0 + subgroupBallotExclusiveBitCount(to_hits);
+  if (settled && inside && bp.work.w != 0u && at_hits < bp.grid.y * bp.grid.z)
+    queue[bp.work.w + at_hits] = uvec2(cell.y * bp.grid.y + cell.x, floatBitsToUint(root));
   flush_counters();
   if (inside && bp.work.x == 1u) work[bp.work.y + cell.y * bp.grid.y + cell.x] += g_point_evals;
   uvec2 origin = uvec2(q.x & 0xffffu, q.x >> 16) * side;
