@@ -32,9 +32,10 @@
 // (hits and march, up to a pixel each: twice the capacity bounds both).
 // Expensive, long-lived: the pipelines (per formula). Per image size:
 // the queue, samples and argument buffers and the descriptor sets. Per frame:
-// the frame parameters and the recorded command buffer. The pixel buffer is
-// filled with zeros, the background (see Pixel), and shading writes only
-// the hit pixels, in up to four passes: every pixel (queuing the hits from
+// the frame parameters and the recorded command buffer. Shading writes only
+// the hit pixels, each with its coverage in a coverage plane that starts
+// the frame as zeros (the host reads the rest as the background, see
+// Pixel), in up to four passes: every pixel (queuing the hits from
 // the samples), then, indirect and compacted, the hits at the probe's
 // roots, those with a cast piece to march from, and the few whose centre
 // ray needs the interval search, so each runs on full subgroups and only
@@ -151,7 +152,7 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     sso.defines.emplace_back("BC_RAY_MEAN_VALUE", search ? "1" : "0");
     std::vector<Evaluator> evs = {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient};
     if (search) evs.insert(evs.end(), {Evaluator::IntervalGradient, Evaluator::PointBound});
-    *b.kernel = build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS}, b.name, sso);
+    *b.kernel = build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS, kS}, b.name, sso);
   }
   // Per grid, then per probed grid's cast queue.
   args_ = std::make_unique<vk::Buffer>(ctx, 2 * gpu::kMaxBeamLevels * sizeof(glm::uvec4),
@@ -204,6 +205,12 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   VkDeviceSize wbytes = work_map ? cells * sizeof(uint32_t) : 16;
   if (wbytes > ctx_.limits().maxStorageBufferRange)
     throw Error(ErrorKind::Usage, "image too large for a work map on this device");
+  // The coverage plane: a float per pixel (see covered()).
+  const VkDeviceSize cbytes = static_cast<VkDeviceSize>(width) * height * sizeof(float);
+  if (!covered_ || covered_->size() != cbytes) {
+    covered_ = std::make_unique<vk::Buffer>(ctx_, cbytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    bound_params_ = nullptr;
+  }
   if (!work_ || work_->size() != wbytes) {
     work_ = std::make_unique<vk::Buffer>(ctx_, wbytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     bound_params_ = nullptr;
@@ -223,7 +230,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     if (probe_) probe_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     for (vk::Kernel* k : {shade_pixels_.get(), shade_hits_[0].get(), shade_hits_[1].get(), shade_march_.get(),
                           shade_search_.get(), shade_search_refill_.get()})
-      if (k) k->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params});
+      if (k) k->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params, covered_.get()});
     bound_params_ = &params;
     bound_pixels_ = &pixels;
     bound_counters_ = &counters;
@@ -248,11 +255,12 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   // grid queued, which wrote them), so only the per-pixel pass of more
   // samples, which reads them all, needs them cleared (0.2-0.5 ms at 512^2).
   if (spp > 1) rec.fill(*samples_, kNoPiece, "clear samples");
-  // Shading writes only the hit pixels; the rest stay zero, which reads as
-  // the background (Pixel in shaders/common/types.h). Measured at 512^2,
-  // 1 bpp: the fill takes 1.1 ms where a pass writing the background to
-  // every pixel took 3.5, the same frames bit for bit.
-  rec.fill(pixels, 0, "clear pixels");
+  // Shading writes only the hit pixels, each with its coverage in the
+  // coverage plane; the plane's other cells stay zero, and the host reads
+  // those pixels as the background (covered()). Measured at 512^2, 1 bpp:
+  // the plane's fill takes 0.1 ms, the pixel buffer's took 0.9-1.1, and a pass
+  // writing the background to every pixel 3.5; the same frames bit for bit.
+  rec.fill(*covered_, 0, "clear coverage");
   if (work_map) rec.fill(*work_, 0, "clear work map");  // cells of beams never cast stay 0
   // Grids of beams up to probe_side samples wide (never the first grid) are
   // probed before they are cast: the probe reads the grid's queue, settles
@@ -411,8 +419,14 @@ BeamScheduler::WorkMap BeamScheduler::work_map() const {
   return m;
 }
 
+const float* BeamScheduler::covered() const {
+  if (!covered_) throw Error(ErrorKind::Internal, "covered: no frame recorded");
+  return covered_->as<float>();
+}
+
 uint64_t BeamScheduler::memory_bytes() const {
-  return (queue_ ? queue_->size() + samples_->size() : 0) + args_->size() + (work_ ? work_->size() : 0);
+  return (queue_ ? queue_->size() + samples_->size() : 0) + (covered_ ? covered_->size() : 0) + args_->size() +
+         (work_ ? work_->size() : 0);
 }
 
 }  // namespace beamcast

@@ -80,6 +80,10 @@ class BeamScheduler {
   };
   WorkMap work_map() const;
   uint64_t memory_bytes() const;
+  // The last frame's coverage plane: per pixel (row by row) the coverage
+  // shading wrote with the pixel, 0 where it wrote none (a miss: the pixel
+  // buffer holds whatever it held there).
+  const float* covered() const;
   double compile_ms() const { return compile_ms_; }
   bool from_cache() const { return from_cache_; }
   const BeamOptions& options() const { return opts_; }
@@ -99,7 +103,7 @@ class BeamScheduler {
   // samples per pixel side), the march, the interval search.
   std::unique_ptr<vk::Kernel> shade_pixels_, shade_hits_[2], shade_march_, shade_search_;
   std::unique_ptr<vk::Kernel> shade_search_refill_;  // one sample per pixel, refilling (needs subgroup ballots)
-  std::unique_ptr<vk::Buffer> queue_, samples_, args_;
+  std::unique_ptr<vk::Buffer> queue_, samples_, covered_, args_;
   // The work map: one cell per beam of each grid, one per sample for the
   // probe, then 2 per pixel for shading.
   std::unique_ptr<vk::Buffer> work_;

@@ -142,8 +142,11 @@ RenderResult Renderer::render(const Scene& scene) {
   f.depth.resize(n);
   f.normal.resize(3 * n);
   const gpu::Pixel* px = pixels_->as<gpu::Pixel>();
+  // The beam caster writes only hit pixels (see Pixel); the ray and sample
+  // passes write every pixel.
+  const float* covered = beam_ ? beam_->covered() : nullptr;
   for (size_t i = 0; i < n; ++i) {
-    if (px[i].rgba.w == 0.0f) {  // a miss, whatever else it holds (see Pixel); a NaN coverage shows
+    if (covered && covered[i] == 0.0f) {  // a miss, whatever the pixel holds; a NaN coverage shows
       f.rgba[4 * i + 0] = fp.background.x;
       f.rgba[4 * i + 1] = fp.background.y;
       f.rgba[4 * i + 2] = fp.background.z;

@@ -14,9 +14,10 @@
 // the box's far side. Where the centre ray finds no root at all (a feature
 // thinner than the beam), the piece's middle is the depth. Coverage is the
 // fraction of hit samples, the colour the coverage-weighted shade over the
-// background. Only pixels with a hit sample are written: the host fills
-// the pixel buffer with zeros first, and a pixel of coverage 0 is the
-// background (Pixel in shaders/common/types.h).
+// background. Only pixels with a hit sample are written, each with its
+// coverage in the coverage plane, which the host fills with zeros first; a
+// pixel of coverage 0 there is the background (Pixel in
+// shaders/common/types.h).
 //
 // Four passes, each its own pipeline holding only the code it runs
 // (BC_SHADE_PASS): lavapipe runs all the code a shader holds on every lane,
@@ -61,10 +62,19 @@ layout(std430, set = 0, binding = 3) readonly buffer S { vec2 samples[]; };
 layout(std430, set = 0, binding = 4) buffer Q { uvec2 queue[]; };
 // Work map (bp.work.x == 1): per pixel, shading's interval evaluations at
 // bp.work.y and its point evaluations one image further; pass 0 sets them (with
-// one sample per pixel the host's fill does), the later passes add their own
+// one sample per pixel the work map's fill does), the later passes add their own
 // (each pixel has one writer per pass).
 layout(std430, set = 0, binding = 5) buffer Wk { uint work[]; };
 layout(push_constant) uniform P { BeamPass bp; };
+// The coverage plane: one float per pixel, zero unless the pixel is written.
+layout(std430, set = 0, binding = 7) writeonly buffer Cov { float covered[]; };
+
+// Writes pixel px and its coverage.
+void write_pixel(uvec2 px, vec4 rgba, vec4 zn) {
+  uint k = px.y * fp.size.x + px.x;
+  pixels[k] = Pixel(rgba, zn);
+  covered[k] = rgba.w;
+}
 
 #include "common/ray_search.glsl"
 
@@ -227,7 +237,7 @@ void main() {
   bool queued = hit && append(cast_piece ? bp.queue.y : bp.queue.w, cast_piece ? bp.slots.y : bp.slots.z, px);
   if (hit && !queued)
     // (A full queue, which cannot happen, leaves a hit pixel flat: the surface colour, covered.)
-    pixels[px.y * fp.size.x + px.x] = Pixel(vec4(fp.color.xyz, 1.0), vec4(0.0, 0.0, 0.0, 1.0));
+    write_pixel(px, vec4(fp.color.xyz, 1.0), vec4(0.0, 0.0, 0.0, 1.0));
   flush_work(px);
 }
 #elif BC_SHADE_PASS == 5
@@ -284,7 +294,7 @@ void main() {
       }
       Acc acc = Acc(vec3(0.0), 0.0, uintBitsToFloat(0x7f800000u), vec3(0.0));
       shade_sample(srch.o, srch.d, piece, t, acc);
-      pixels[px.y * fp.size.x + px.x] = Pixel(vec4(acc.rgb, acc.hits), vec4(acc.zmin, acc.nmin));
+      write_pixel(px, vec4(acc.rgb, acc.hits), vec4(acc.zmin, acc.nmin));
       if (bp.work.x == 1u) {
         uint k = bp.work.y + px.y * fp.size.x + px.x;
         work[k] += g_interval_evals - iv0;
@@ -380,7 +390,7 @@ void main() {
     }
   float ns = float(s * s);
 #endif
-  pixels[px.y * fp.size.x + px.x] = Pixel(vec4(acc.rgb / ns, acc.hits / ns), vec4(acc.zmin, acc.nmin));
+  write_pixel(px, vec4(acc.rgb / ns, acc.hits / ns), vec4(acc.zmin, acc.nmin));
   flush_work(px);
 }
 #endif

@@ -117,10 +117,11 @@ struct EvalParams {
   uvec4 count;  // x: number of boxes / points
 };
 
-// One output pixel of a render. A pixel of coverage 0 is a miss whatever
-// its other fields hold: the beam caster writes only hit pixels into a
-// buffer filled with zeros, and the host reads a miss as the background
-// colour, Z = +inf, N = 0 (Renderer::render).
+// One output pixel of a render. The beam caster writes only hit pixels,
+// each with its coverage in a plane of one float per pixel that starts the
+// frame as zeros; the host reads a pixel whose coverage there is 0 as the
+// background colour, Z = +inf, N = 0, whatever the pixel holds
+// (Renderer::render, BeamScheduler::covered).
 struct Pixel {
   vec4 rgba;  // linear colour composited over the background; a: coverage
   vec4 zn;    // x: distance eye→hit (+inf on a miss); yzw: unit normal (0 on a miss)
