@@ -124,8 +124,15 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     }
   args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args", so);
   // Built only where it runs: its subgroup ballots need the device's support.
+  // Per mode: queuing the samples it settles for shading (one sample per
+  // pixel) or writing them to the samples buffer (probe.comp).
   if (probe_limit_ > 0)
-    probe_ = build("beam/probe.comp", {Evaluator::Point, Evaluator::Gradient}, {kU, kS, kS, kS, kS, kS}, "probe", so);
+    for (int hits_queue = 0; hits_queue < 2; ++hits_queue) {
+      ShaderOptions pso = so;
+      pso.defines.emplace_back("BC_PROBE_HITS_QUEUE", std::to_string(hits_queue));
+      probe_[hits_queue] = build("beam/probe.comp", {Evaluator::Point, Evaluator::Gradient}, {kU, kS, kS, kS, kS, kS},
+                                 "probe", pso);
+    }
   // Shading (shaders/beam/shade.comp): every pixel (queuing from the
   // samples; not run with one sample per pixel), the hits at
   // the probe's roots, the march, the interval search (confirmed by the
@@ -227,7 +234,8 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     for (auto& by_last : cast_)
       for (auto& k : by_last) k->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     args_kernel_->bind({&counters, args_.get()});
-    if (probe_) probe_->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
+    for (auto& k : probe_)
+      if (k) k->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     for (vk::Kernel* k : {shade_pixels_.get(), shade_hits_[0].get(), shade_hits_[1].get(), shade_march_.get(),
                           shade_search_.get(), shade_search_refill_.get()})
       if (k) k->bind({&params, &pixels, &counters, samples_.get(), queue_.get(), work_.get(), &params, covered_.get()});
@@ -309,7 +317,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
       pp.queue = glm::uvec4(in, cast_at, cast_cap, tiles_x);
       pp.work = glm::uvec4(work_map ? 1u : 0u, offsets[levels], ws, queue_at_source);
       pp.slots.y = gpu::kCounterProbeCast + l;
-      rec.dispatch_indirect(*probe_, *args_, args_at, &pp, "probe " + std::to_string(side) + unit);
+      rec.dispatch_indirect(*probe_[spp == 1 ? 1 : 0], *args_, args_at, &pp, "probe " + std::to_string(side) + unit);
       args_pass(gpu::kCounterProbeCast + l, gpu::kMaxBeamLevels + l, 0, cast_cap, cast_groups_);
       bp.queue.x = cast_at;
       bp.grid.w = cast_cap;
@@ -378,7 +386,9 @@ std::vector<uint64_t> BeamScheduler::beams_per_level(const uint32_t* counters) c
 }
 
 uint64_t BeamScheduler::probe_resolved(const uint32_t* counters) const {
-  return counters[gpu::kCounterProbeResolved];
+  // With one sample per pixel the probe counts none: every sample it
+  // settles goes to shading's hits queue, which nothing else fills.
+  return counters[spp_ == 1 ? gpu::kCounterQueue + gpu::kShadeSlot : gpu::kCounterProbeResolved];
 }
 
 std::vector<uint64_t> BeamScheduler::evals_per_level(const uint32_t* counters) const {

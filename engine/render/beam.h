@@ -97,7 +97,9 @@ class BeamScheduler {
   bool from_cache_ = true;
   // The casts: [mean-value form][last grid] (BC_CAST_MEAN_VALUE, BC_CAST_LAST).
   std::unique_ptr<vk::Kernel> cast_[2][2];
-  std::unique_ptr<vk::Kernel> args_kernel_, probe_;
+  std::unique_ptr<vk::Kernel> args_kernel_;
+  // The probe: [1] with one sample per pixel (BC_PROBE_HITS_QUEUE), [0] otherwise.
+  std::unique_ptr<vk::Kernel> probe_[2];
   // Shading: every pixel (queuing hits from the samples; more than one
   // sample per pixel only), the hits at the probe's roots (at 1 and 2
   // samples per pixel side), the march, the interval search.

@@ -97,25 +97,34 @@ void main() {
   // Only a settled beam's brackets are refined (an unsettled one's samples
   // are probed again, or cast, on the next grid).
   float root = settled && inside ? refine_sign_change(o, d, br.x, br.y, br.z, br.w) : -1.0;
-  if (settled && inside) samples[cell.y * bp.grid.y + cell.x] = vec2(root, -1.0);
-  // One sample per pixel: the settled pixels go to shading's hits queue
-  // (see BeamScheduler::record) with their root, so the hits pass reads no
-  // sample; one atomic per subgroup. The queue holds a pixel each (the
-  // sample grid's cells) and each is settled once; an entry past that
-  // would not be stored, and the hits pass's argument pass counts it.
-  uvec4 to_hits = subgroupBallot(settled && inside && bp.work.w != 0u);
+#if BC_PROBE_HITS_QUEUE
+  // One sample per pixel (its own pipeline): the settled pixels go to
+  // shading's hits queue at bp.work.w (see BeamScheduler::record) with
+  // their root, so no pass reads their samples, which are not written, and
+  // the queue's count is the number of samples settled; one atomic per
+  // subgroup. The queue holds a pixel each (the sample grid's cells) and
+  // each is settled once; an entry past that would not be stored, and the
+  // hits pass's argument pass counts it. (The pipeline without the other
+  // mode's stores and counter: the probes 0.4-0.5 ms faster, Barth and
+  // Kummer at 512^2, the same frames.)
+  uvec4 to_hits = subgroupBallot(settled && inside);
   uint n_hits = subgroupBallotBitCount(to_hits), hits0 = 0u;
   if (subgroupElect() && n_hits > 0u) hits0 = atomicAdd(counters[kCounterQueue + kShadeSlot], n_hits);
   hits0 = subgroupBroadcastFirst(hits0);
   uint at_hits = hits0 + subgroupBallotExclusiveBitCount(to_hits);
-  if (settled && inside && bp.work.w != 0u && at_hits < bp.grid.y * bp.grid.z)
+  if (settled && inside && at_hits < bp.grid.y * bp.grid.z)
     queue[bp.work.w + at_hits] = uvec2(cell.y * bp.grid.y + cell.x, floatBitsToUint(root));
+#else
+  if (settled && inside) samples[cell.y * bp.grid.y + cell.x] = vec2(root, -1.0);
+#endif
   flush_counters();
   if (inside && bp.work.x == 1u) work[bp.work.y + cell.y * bp.grid.y + cell.x] += g_point_evals;
   uvec2 origin = uvec2(q.x & 0xffffu, q.x >> 16) * side;
   if (settled) {
+#if !BC_PROBE_HITS_QUEUE
     uvec2 n = min(uvec2(side), uvec2(bp.grid.y, bp.grid.z) - origin);  // its samples inside the image
     if (first) atomicAdd(counters[kCounterProbeResolved], n.x * n.y);
+#endif
     return;
   }
   if (!first) return;
