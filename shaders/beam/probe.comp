@@ -119,9 +119,9 @@ void main() {
 #endif
   flush_counters();
   if (inside && bp.work.x == 1u) work[bp.work.y + cell.y * bp.grid.y + cell.x] += g_point_evals;
-  uvec2 origin = uvec2(q.x & 0xffffu, q.x >> 16) * side;
   if (settled) {
 #if !BC_PROBE_HITS_QUEUE
+    uvec2 origin = uvec2(q.x & 0xffffu, q.x >> 16) * side;
     uvec2 n = min(uvec2(side), uvec2(bp.grid.y, bp.grid.z) - origin);  // its samples inside the image
     if (first) atomicAdd(counters[kCounterProbeResolved], n.x * n.y);
 #endif

@@ -216,7 +216,7 @@ bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
 // Pass 0: a pixel with a cast piece goes to the march queue (bp.queue.y,
 // counted in slot bp.slots.y), one whose every hit sample is a root the
 // probe found to the hits queue (bp.queue.w, slot bp.slots.z); one with no
-// hit sample stays the background the host's fill left. This pass runs no
+// hit sample is not written (coverage 0: the background). This pass runs no
 // evaluator: lavapipe runs all of a shader's code on every lane, so shading
 // the hits in the same pass cost every background pixel the gradient's and
 // the shade's code. (Reading the samples is most of this pass's time: with

@@ -46,7 +46,9 @@ BC_CONST kCounterUndecided = 2;  // searches that ran out of budget
 BC_CONST kCounterSingular = 3;   // hits whose gradient vanished (fallback normal)
 BC_CONST kCounterOverflow = 4;   // queue entries that found no room (counted by the argument passes, args.comp)
 BC_CONST kCounterMeanValueEvals = 5;  // mean-value-form evaluations (an interval gradient each)
-BC_CONST kCounterProbeResolved = 6;  // samples the centre-ray probe settled (no beam cast for them)
+// Samples the centre-ray probe settled (no beam cast for them), with more
+// than one sample per pixel; with one, shading's hits queue counts them.
+BC_CONST kCounterProbeResolved = 6;
 BC_CONST kCounterQueue = 8;      // + level: beams pushed into the queue of that level
 // Grids of the beam caster: 16-sample tiles refine to 1 sample in 5 levels;
 // 16 slots leave room for 2^15-sample tiles.
