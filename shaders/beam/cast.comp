@@ -54,6 +54,7 @@ layout(push_constant) uniform P { BeamPass bp; };
 
 uint g_interval_evals = 0u, g_mean_value_evals = 0u;
 #include "common/camera.glsl"
+#include "common/grid.glsl"
 vec3 g_lat0, g_lat1;  // k*a*r and k*u (the lateral steps of a ray per unit sx, sy), in float
 
 // A beam's world points are A + w B with A, B interval vectors fixed per beam:
@@ -281,7 +282,7 @@ Beam start_beam(uint i) {
   b.index = i;
   float w_start = fp.up.w;  // near
   if (bp.level.z == 1u) {
-    b.cell = uvec2(i % bp.queue.w, i / bp.queue.w);
+    b.cell = grid_xy(i, bp.queue.w);
   } else {
     uvec2 q = queue[bp.queue.x + i];
     b.cell = uvec2(q.x & 0xffffu, q.x >> 16);

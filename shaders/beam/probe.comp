@@ -66,13 +66,14 @@ bool probe_ray(uvec2 cell, float w0, float steps, out vec3 o, out vec3 d, out ve
 
 void main() {
   load_camera();
-  // Invocation j: sample j % side^2 (row-major) of queued beam j / side^2.
+  // Invocation j: sample j % side^2 (row-major) of queued beam j / side^2,
+  // by shifts and masks (side is a power of two: see common/grid.glsl).
   uint side = bp.level.y, per_beam = side * side, j = gl_GlobalInvocationID.x;
-  uint sub = j % per_beam;
+  uint log_side = uint(findMSB(side)), sub = j & (per_beam - 1u), beam = j >> (2u * log_side);
   bool first = sub == 0u;
-  bool valid = j / per_beam < min(counters[bp.slots.x], bp.grid.w);
-  uvec2 q = valid ? queue[bp.queue.x + j / per_beam] : uvec2(0u);
-  uvec2 cell = uvec2(q.x & 0xffffu, q.x >> 16) * side + uvec2(sub % side, sub / side);
+  bool valid = beam < min(counters[bp.slots.x], bp.grid.w);
+  uvec2 q = valid ? queue[bp.queue.x + beam] : uvec2(0u);
+  uvec2 cell = uvec2(q.x & 0xffffu, q.x >> 16) * side + uvec2(sub & (side - 1u), sub >> log_side);
   bool inside = valid && cell.x < bp.grid.y && cell.y < bp.grid.z;  // past the image's edge: nothing to do
   float w0 = max(uintBitsToFloat(q.y), g_depths.x);
   vec3 o, d;
@@ -89,8 +90,8 @@ void main() {
   // are cast, as without the probe.
   uint lane0 = gl_SubgroupInvocationID - sub;  // the lane of the beam's sample 0
   uvec4 unsettled = subgroupBallot(inside && !found);
-  bool in_order = subgroupAllEqual(j - gl_SubgroupInvocationID) && (j - gl_SubgroupInvocationID) % per_beam == 0u &&
-                  gl_SubgroupSize % per_beam == 0u;
+  bool in_order = subgroupAllEqual(j - gl_SubgroupInvocationID) &&
+                  ((j - gl_SubgroupInvocationID) & (per_beam - 1u)) == 0u && (gl_SubgroupSize & (per_beam - 1u)) == 0u;
   uint mask = per_beam >= 32u ? ~0u : (1u << per_beam) - 1u;
   bool settled = in_order && ((unsettled[(lane0 >> 5) & 3u] >> (lane0 & 31u)) & mask) == 0u;
   if (!valid) return;

@@ -77,6 +77,7 @@ void write_pixel(uvec2 px, vec4 rgba, vec4 zn) {
 }
 
 #include "common/ray_search.glsl"
+#include "common/grid.glsl"
 
 // This invocation's tallies: to the frame's counters and the work map.
 void flush_work(uvec2 px) {
@@ -102,8 +103,11 @@ bool append(uint offset, uint slot, uvec2 px) {
   return true;
 }
 
-// Where sample k (row by row) of a pixel with s x s samples lies in it.
-vec2 sample_offset(uint k, uint s) { return (vec2(k % s, k / s) + 0.5) / float(s); }
+// Sample k (row by row) of a pixel with s x s samples: its column and row
+// (s is 1 or 2, so k % s and k / s are a mask and a shift: common/grid.glsl),
+// and where it lies in the pixel.
+uvec2 sample_xy_in_pixel(uint k, uint s) { return uvec2(k & (s - 1u), k >> (s - 1u)); }
+vec2 sample_offset(uint k, uint s) { return (vec2(sample_xy_in_pixel(k, s)) + 0.5) / float(s); }
 
 // A piece the last grid cast (x, y >= 0), not a root the probe found (y < 0)
 // nor the background (x < 0).
@@ -265,7 +269,7 @@ void main() {
     if (!live && i < count) {
       uint pixel = queue[bp.queue.x + i].x;
       i += lanes;
-      px = uvec2(pixel % fp.size.x, pixel / fp.size.x);
+      px = grid_xy(pixel, fp.size.x);
       piece = samples[pixel];
       vec3 o, d;
       make_ray(vec2(px) + 0.5, o, d);
@@ -316,7 +320,7 @@ void main() {
   // With one sample per pixel the march queue holds an entry per beam of the
   // last grid, ~0u where the beam found nothing (see finish_beam in cast.comp).
   if (entry.x == ~0u) return;
-  uvec2 px = uvec2(entry.x % fp.size.x, entry.x / fp.size.x);
+  uvec2 px = grid_xy(entry.x, fp.size.x);
   Acc acc = Acc(vec3(0.0), 0.0, uintBitsToFloat(0x7f800000u), vec3(0.0));
 #if BC_SHADE_SPP == 1
   // Only the hits pass is built for one sample per pixel: the probe queued
@@ -343,7 +347,7 @@ void main() {
   vec2 pieces[4];
   float ts[4];
   for (uint k = 0u; k < n; ++k) {
-    uvec2 sample_xy = px * s + uvec2(k % s, k / s);
+    uvec2 sample_xy = px * s + sample_xy_in_pixel(k, s);
     pieces[k] = samples[sample_xy.y * (fp.size.x * s) + sample_xy.x];
     ts[k] = -1.0;
     if (!is_cast_piece(pieces[k])) continue;
