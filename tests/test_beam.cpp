@@ -63,6 +63,29 @@ TEST(BeamRender, EllipsoidOrthographicFourBeams) {
 // A wire (a cylinder) a fifth of a pixel in diameter, crossing the image at
 // 70 degrees: every pixel row it crosses must be hit by the beam caster. The
 // ray method samples pixel centres, so it misses most rows.
+// A beam that runs out of its node budget is undecided: counted and drawn
+// as a possible hit, so no pixel of the surface is lost however small the
+// budget.
+TEST(BeamBudget, UndecidedBeamsAreCountedAndKeptAsHits) {
+  Scene s = default_scene();
+  s.image.width = s.image.height = 64;
+  RenderOptions ro;
+  ro.budget = 3;  // fewer nodes than a 16-px tile needs to reach its precision limit
+  Renderer r(test::device(), s, ro);
+  RenderResult res = r.render(s);
+  test::Mismatch m = test::compare(s, res.frame, test::torus_hit(1.0, 0.4), test::Expect::Conservative);
+  EXPECT_GT(m.pixels_hit, 0);
+  EXPECT_EQ(m.missed, 0);
+  EXPECT_EQ(m.nan, 0);
+  // Every tile of the first grid that passed on was undecided: its depth
+  // range needs more than 3 bisections to reach a 16-px beam's precision
+  // limit, so it pushed its four children only by running out of budget.
+  ASSERT_GE(res.stats.beams_per_level.size(), 2u);
+  EXPECT_GT(res.stats.beams_per_level[1], 0u);
+  EXPECT_GE(res.stats.undecided, res.stats.beams_per_level[1] / 4);
+  test::expect_no_validation();
+}
+
 TEST(BeamThinFeatures, SubPixelWireIsHitInEveryRow) {
   const int N = 128;
   const test::WireScene wire = test::wire_scene(N);

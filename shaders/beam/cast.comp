@@ -52,7 +52,12 @@ layout(std430, set = 0, binding = 3) buffer S { vec2 samples[]; };   // found pi
 layout(std430, set = 0, binding = 4) writeonly buffer Wk { uint work[]; };
 layout(push_constant) uniform P { BeamPass bp; };
 
-uint g_interval_evals = 0u, g_mean_value_evals = 0u;
+// This invocation's tallies, added to the frame's counters once at its end.
+// (The undecided count had an atomic at the budget check, which no lane
+// takes on the gallery but lavapipe runs at every node: counted here, the
+// casts of the 4- and 2-px grids took 3-5% less time, Barth and Kummer at
+// 512^2, A/B with frames interleaved, the same frames.)
+uint g_interval_evals = 0u, g_mean_value_evals = 0u, g_undecided = 0u;
 #include "common/camera.glsl"
 #include "common/grid.glsl"
 vec3 g_lat0, g_lat1;  // k*a*r and k*u (the lateral steps of a ray per unit sx, sy), in float
@@ -327,7 +332,7 @@ bool search_step(inout Beam b) {
   float w = b.span * exp2(-float(level));
   float wa = b.lo + float(b.n - (1u << level)) * w, wb = wa + w;
   if (b.iter++ >= uint(fp.tol.y)) {  // out of budget: undecided, conservatively found
-    atomicAdd(counters[kCounterUndecided], 1u);
+    g_undecided++;
     b.piece = vec2(wa, b.w1);
     return true;
   }
@@ -452,4 +457,5 @@ void main() {
     atomicAdd(counters[kCounterLevelEvals + bp.level.x], g_interval_evals);
   }
   if (g_mean_value_evals > 0u) atomicAdd(counters[kCounterMeanValueEvals], g_mean_value_evals);
+  if (g_undecided > 0u) atomicAdd(counters[kCounterUndecided], g_undecided);
 }
