@@ -1,8 +1,9 @@
 // The beam caster against independent references: analytic surfaces
 // (conservative coverage: no sample the reference hits is missed, no hit
 // farther than a pixel from the surface; depth 1e-4; normals 1 degree), thin
-// features that point sampling misses, a zero set without a sign change, and
-// the ray method (every pixel it hits, the beam caster hits too).
+// features that point sampling misses, a zero set without a sign change, a
+// node budget too small to decide a tile (still no pixel lost), and the ray
+// method (every pixel it hits, the beam caster hits too).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -60,9 +61,6 @@ TEST(BeamRender, EllipsoidOrthographicFourBeams) {
   expect_beam_matches(s, test::ellipsoid_hit(1.2, 0.7, 0.5));
 }
 
-// A wire (a cylinder) a fifth of a pixel in diameter, crossing the image at
-// 70 degrees: every pixel row it crosses must be hit by the beam caster. The
-// ray method samples pixel centres, so it misses most rows.
 // A beam that runs out of its node budget is undecided: counted and drawn
 // as a possible hit, so no pixel of the surface is lost however small the
 // budget.
@@ -86,6 +84,9 @@ TEST(BeamBudget, UndecidedBeamsAreCountedAndKeptAsHits) {
   test::expect_no_validation();
 }
 
+// A wire (a cylinder) a fifth of a pixel in diameter, crossing the image at
+// 70 degrees: every pixel row it crosses must be hit by the beam caster. The
+// ray method samples pixel centres, so it misses most rows.
 TEST(BeamThinFeatures, SubPixelWireIsHitInEveryRow) {
   const int N = 128;
   const test::WireScene wire = test::wire_scene(N);
