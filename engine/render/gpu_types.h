@@ -9,4 +9,9 @@ static_assert(sizeof(FrameParams) == 12 * 16, "FrameParams must be a whole numbe
 static_assert(sizeof(BeamPass) == 5 * 16 && sizeof(BeamPass) <= 128, "push constants: 128 bytes are guaranteed");
 static_assert(sizeof(EvalParams) == 16);
 static_assert(sizeof(Pixel) == 32);
+// Shading's queue passes run 2D groups (kLocalSide2D^2 invocations each,
+// shaders/beam/shade.comp) on group counts that args.comp derives for
+// kLocalSize1D-invocation groups: the two must hold as many invocations, or
+// a queue's tail goes unshaded.
+static_assert(kLocalSize1D == kLocalSide2D * kLocalSide2D, "1D and 2D groups must hold as many invocations");
 }  // namespace beamcast::gpu
