@@ -157,6 +157,26 @@ float march_depth(vec3 o, vec3 d, vec2 piece, out bool more) {
 }
 #endif
 
+#if BC_SHADE_PASS == 2 || BC_SHADE_PASS == 5
+// The level a search of a segment `len` long starts at (shaders/common/
+// ray_search.glsl): its segments at least `per` piece lengths long (piece_len
+// each), level 4 at most. A window search starts with segments of 2 piece
+// lengths, a far search with segments of 16: the window's centre ray passes
+// within a pixel of the surface at the piece, where the nodes above those
+// keep 0 and the search must descend to them anyway. Measured at 512^2,
+// 1 bpp, against searches from the root (the same frames bit for bit on
+// the five benchmark scenes: the leaves met were the same): the search pass's
+// interval evaluations 16% fewer on Barth and the torus, 14% on Kummer, and
+// the pass 10-18% faster (Barth 7.7 -> 6.9 ms, Kummer 6.7 -> 5.8, blobs
+// 2.2 -> 1.8, in a slow spell); segments of 1 piece length in the window, or
+// of 2 in the far search, were no better. A NaN ratio compares false:
+// level 0.
+uint start_level(float len, float piece_len, float per) {
+  float r = len / (per * piece_len);
+  return uint(r >= 2.0) + uint(r >= 4.0) + uint(r >= 8.0) + uint(r >= 16.0);
+}
+#endif
+
 #if BC_SHADE_PASS == 2
 // The interval search: the first root in the window, if any. None: the
 // piece may be a false one (interval overestimation near a singular point
@@ -166,11 +186,12 @@ float march_depth(vec3 o, vec3 d, vec2 piece, out bool more) {
 // in a loop: each call inlines the whole search, and the second runs only
 // where a lane needs it.
 float search_depth(vec3 o, vec3 d, vec2 piece) {
-  float a, c, t1, t = -1.0;
+  float a, c, t1, t = -1.0, pl = piece.y - piece.x;
   piece_window(o, d, piece, a, c, t1);
   for (int k = 0; k < 2 && t < 0.0; ++k) {
     if (k == 1 && !(c < t1)) break;
-    t = search(o, d, k == 0 ? a : c, k == 0 ? c : t1);
+    float t0 = k == 0 ? a : c, t2 = k == 0 ? c : t1;
+    t = search(o, d, t0, t2, start_level(t2 - t0, pl, k == 0 ? 2.0 : 16.0));
   }
   return t;
 }
@@ -275,7 +296,7 @@ void main() {
       make_ray(vec2(px) + 0.5, o, d);
       float a;
       piece_window(o, d, piece, a, c, t1);  // not empty: the march pass queued the pixel
-      srch = search_begin(o, d, a, c);
+      srch = search_begin(o, d, a, c, start_level(c - a, piece.y - piece.x, 2.0));
       far = false;
       iv0 = g_interval_evals;
       pt0 = g_point_evals;
@@ -292,7 +313,7 @@ void main() {
       fin = false;
       float t = search_end(srch);
       if (t < 0.0 && !far && c < t1) {  // nothing in the window: on to the far side
-        srch = search_begin(srch.o, srch.d, c, t1);
+        srch = search_begin(srch.o, srch.d, c, t1, start_level(t1 - c, piece.y - piece.x, 16.0));
         far = true;
         continue;
       }

@@ -8,10 +8,15 @@
 // keeps its whole state in the node number n: descend n <- 2n when the
 // interval extension of F over the segment's world box contains 0; otherwise
 // advance to the next node by stripping the trailing 1-bits and adding one;
-// the search is over when that carries back to the root. A segment no longer
-// than tol * t is a leaf. The first leaf that keeps 0 and where F changes sign
-// is the hit, refined by bisection on the sign of F; leaves that keep 0
-// without a sign change are candidates (see kCandidateWindow).
+// the search is over when that carries back to the root. A search may also
+// start at node 2^L, the first of level L: the advance carries back to the
+// root after the last node of that level, so the 2^L segments of level L
+// are searched in order. That skips the nodes above level L, and tests
+// those below a node above it would have rejected (which they almost
+// always reject too). A segment no longer than tol * t is a leaf. The first
+// leaf that keeps 0 and where F changes sign is the hit, refined by
+// bisection on the sign of F; leaves that keep 0 without a sign change are
+// candidates (see kCandidateWindow).
 
 #include "common/ray_common.glsl"
 
@@ -81,8 +86,9 @@ struct RaySearch {
   float found;
 };
 
-RaySearch search_begin(vec3 o, vec3 d, float t0, float t1) {
-  return RaySearch(o, d, t0, t1 - t0, 1u, 0u, -1.0, 0.0, 0.0, vec4(0.0), false, -1.0);
+// A search of [t0, t1] from the nodes of level `first_level` (0: the root).
+RaySearch search_begin(vec3 o, vec3 d, float t0, float t1, uint first_level) {
+  return RaySearch(o, d, t0, t1 - t0, 1u << first_level, 0u, -1.0, 0.0, 0.0, vec4(0.0), false, -1.0);
 }
 
 // One node; true when the search is over.
@@ -136,11 +142,12 @@ float search_end(RaySearch s) {
   return s.refine ? refine_sign_change(s.o, s.d, s.bracket.x, s.bracket.y, s.bracket.z, s.bracket.w) : s.found;
 }
 
-// First t in [t0, t1] where the surface is (or may be), or -1. A segment
-// no longer than fp.tol.x * t is a leaf; a leaf's sign change is refined to
-// float resolution.
-float search(vec3 o, vec3 d, float t0, float t1) {
-  RaySearch s = search_begin(o, d, t0, t1);
+// First t in [t0, t1] where the surface is (or may be), or -1, searched
+// from the nodes of level `first_level`. A segment no longer than
+// fp.tol.x * t is a leaf; a leaf's sign change is refined to float
+// resolution.
+float search(vec3 o, vec3 d, float t0, float t1, uint first_level) {
+  RaySearch s = search_begin(o, d, t0, t1, first_level);
   while (!search_step(s)) {}
   return search_end(s);
 }

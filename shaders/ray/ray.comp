@@ -27,7 +27,7 @@ void main() {
       vec3 o, d;
       make_ray(pix, o, d);
       float t0, t1, t = -1.0;
-      if (clip(o, d, t0, t1)) t = search(o, d, t0, t1);
+      if (clip(o, d, t0, t1)) t = search(o, d, t0, t1, 0u);
       if (t < 0.0) {
         rgb += fp.background.xyz;
         continue;
