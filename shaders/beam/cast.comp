@@ -31,9 +31,10 @@
 // grid's queue, each to search from the piece's near end (everything nearer
 // was proven empty for the parent, so for the children). A child's surface
 // is most likely inside its parent's piece, so a child searches segments of
-// growing length from there: the parent piece's length, then doubling, each
-// segment one tree of the depth-first search; on the last grid
-// (one-sample beams) it writes the piece to the samples buffer for shading.
+// growing length from there: the parent piece's length, then a quarter
+// longer each time (kSegmentGrowth), each segment one tree of the
+// depth-first search; on the last grid (one-sample beams) it writes the
+// piece to the samples buffer for shading.
 // Children of one beam are pushed together, so neighbouring beams share a
 // subgroup (divergence costs per 8-lane subgroup on lavapipe).
 #if BC_CAST_REFILL
@@ -268,6 +269,18 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
   return !iv_is_empty(range) && iv_has_zero(range);
 }
 
+// How much longer each segment of a child's search is than the last. A
+// long segment's piece is a long sliver, slanted in the world, whose box is
+// wide on every axis: near the surface it keeps 0 and its tree descends
+// node by node, where shorter segments are rejected whole. Measured at
+// 512^2 against doubling (frames interleaved): interval evaluations 5.6%
+// fewer on Barth, 2% on Kummer and tangle (blobs 3% more), point
+// evaluations 2-4% fewer, frames 0-11% faster; and fewer false hits (Barth
+// 209 -> 188, Kummer 263 -> 239 at 256^2, 1 bpp), no pixel missed, depth and
+// normal errors level (`beamcast bench --suite quick`). 1.5 and 1.125 took
+// more evaluations.
+const float kSegmentGrowth = 1.25;
+
 // One beam: its cell, rectangle, rays and width, and the state of its
 // depth search (the segment [lo, lo + span] and node n of its tree).
 struct Beam {
@@ -347,11 +360,11 @@ bool search_step(inout Beam b) {
   }
   b.n = (b.n >> uint(findLSB(~b.n))) + 1u;  // strip trailing 1-bits, add one
   if (b.n != 1u) return false;
-  // Carried past the root: this segment is empty. The next one is twice as
-  // long (segments never shrink below the first: w0 may be ~0).
+  // Carried past the root: this segment is empty. The next one is a
+  // quarter longer (segments never shrink below the first: w0 may be ~0).
   b.seg_len = max(b.seg_len, b.span);
   b.lo += b.seg_len;
-  b.seg_len *= 2.0;
+  b.seg_len *= kSegmentGrowth;
   b.span = min(b.seg_len, b.w1 - b.lo);
   b.n = 1u;
   return !(b.lo < b.w1);
