@@ -159,11 +159,12 @@ float march_depth(vec3 o, vec3 d, vec2 piece, out bool more) {
 
 #if BC_SHADE_PASS == 2 || BC_SHADE_PASS == 5
 // The level a search of a segment `len` long starts at (shaders/common/
-// ray_search.glsl): its segments at least `per` piece lengths long (piece_len
-// each), level 4 at most. A window search starts with segments of 2 piece
-// lengths, a far search with segments of 16: the window's centre ray passes
-// within a pixel of the surface at the piece, where the nodes above those
-// keep 0 and the search must descend to them anyway. Measured at 512^2,
+// ray_search.glsl): its nearest segment at least `per` piece lengths long
+// (piece_len each), level 4 at most; the segments after it double in
+// length. A window search starts with 2 piece lengths, a far search with
+// 16: the window's centre ray passes within a pixel of the surface at the
+// piece, where the nodes above keep 0 and the search must descend through
+// them anyway. Measured at 512^2,
 // 1 bpp, against searches from the root (the same frames bit for bit on
 // the five benchmark scenes: the leaves met were the same): the search pass's
 // interval evaluations 16% fewer on Barth and the torus, 14% on Kummer, and

@@ -9,11 +9,14 @@
 // interval extension of F over the segment's world box contains 0; otherwise
 // advance to the next node by stripping the trailing 1-bits and adding one;
 // the search is over when that carries back to the root. A search may also
-// start at node 2^L, the first of level L: the advance carries back to the
-// root after the last node of that level, so the 2^L segments of level L
-// are searched in order. That skips the nodes above level L, and tests
-// those below a node above it would have rejected (which they almost
-// always reject too). A segment no longer than tol * t is a leaf. The first
+// start at node 2^L, the nearest segment of level L: the advance then
+// climbs as it carries (2^L, its sibling 2^L + 1, then 2^(L-1) + 1, ...,
+// 3), so [t0, t1] is tiled from its near end by segments 1/2^L, 1/2^L,
+// 1/2^(L-1), ..., 1/2 of its length, each searched as its own tree, the
+// nearest first. That skips the nodes above them, which near the surface
+// keep 0 anyway, and tests segments a node above would have rejected
+// (which they almost always reject too). A segment no longer than tol * t
+// is a leaf. The first
 // leaf that keeps 0 and where F changes sign is the hit, refined by
 // bisection on the sign of F; leaves that keep 0 without a sign change are
 // candidates (see kCandidateWindow).
@@ -86,7 +89,7 @@ struct RaySearch {
   float found;
 };
 
-// A search of [t0, t1] from the nodes of level `first_level` (0: the root).
+// A search of [t0, t1] from node 2^first_level (0: the root; see above).
 RaySearch search_begin(vec3 o, vec3 d, float t0, float t1, uint first_level) {
   return RaySearch(o, d, t0, t1 - t0, 1u << first_level, 0u, -1.0, 0.0, 0.0, vec4(0.0), false, -1.0);
 }
@@ -143,7 +146,7 @@ float search_end(RaySearch s) {
 }
 
 // First t in [t0, t1] where the surface is (or may be), or -1, searched
-// from the nodes of level `first_level`. A segment no longer than
+// from node 2^first_level. A segment no longer than
 // fp.tol.x * t is a leaf; a leaf's sign change is refined to float
 // resolution.
 float search(vec3 o, vec3 d, float t0, float t1, uint first_level) {
