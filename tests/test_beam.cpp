@@ -78,9 +78,12 @@ TEST(BeamBudget, UndecidedBeamsAreCountedAndKeptAsHits) {
   // Every tile of the first grid that passed on was undecided: its depth
   // range needs more than 3 bisections to reach a 16-px beam's precision
   // limit, so it pushed its four children only by running out of budget.
+  // The casts' count is kept apart from shading's searches (which run out
+  // of a budget of 3 too), so a lost count in the casts fails here.
   ASSERT_GE(res.stats.beams_per_level.size(), 2u);
   EXPECT_GT(res.stats.beams_per_level[1], 0u);
-  EXPECT_GE(res.stats.undecided, res.stats.beams_per_level[1] / 4);
+  EXPECT_GE(res.stats.undecided_beams, res.stats.beams_per_level[1] / 4);
+  EXPECT_GT(res.stats.undecided, res.stats.undecided_beams);
   test::expect_no_validation();
 }
 

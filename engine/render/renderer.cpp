@@ -172,7 +172,8 @@ RenderResult Renderer::render(const Scene& scene) {
   s.interval_evals = c[gpu::kCounterIntervalEvals];
   s.point_evals = c[gpu::kCounterPointEvals];
   s.mean_value_evals = c[gpu::kCounterMeanValueEvals];
-  s.undecided = c[gpu::kCounterUndecided];
+  s.undecided_beams = c[gpu::kCounterUndecided];
+  s.undecided = s.undecided_beams + c[gpu::kCounterUndecidedSearch];
   s.singular = c[gpu::kCounterSingular];
   s.compile_ms = compile_ms_;
   s.spirv_from_cache = from_cache_;
@@ -216,7 +217,8 @@ std::string to_json(const RenderStats& s) {
      << ",\n  \"spirv_from_cache\": " << (s.spirv_from_cache ? "true" : "false")
      << ",\n  \"interval_evals\": " << s.interval_evals << ",\n  \"mean_value_evals\": " << s.mean_value_evals
      << ",\n  \"point_evals\": " << s.point_evals
-     << ",\n  \"undecided\": " << s.undecided << ",\n  \"singular_normals\": " << s.singular
+     << ",\n  \"undecided\": " << s.undecided << ",\n  \"undecided_beams\": " << s.undecided_beams
+     << ",\n  \"singular_normals\": " << s.singular
      << ",\n  \"queue_overflows\": " << s.overflows << ",\n  \"probe_resolved\": " << s.probe_resolved
      << ",\n  \"fallback_pixels\": " << s.fallback_pixels
      << ",\n  \"device_memory_bytes\": " << s.device_memory_bytes << ",\n  \"beams_per_level\": [";

@@ -50,7 +50,10 @@ struct RenderStats {
   int width = 0, height = 0, beams_per_pixel = 1;
   double device_ms = 0.0, wall_ms = 0.0, compile_ms = 0.0;
   bool spirv_from_cache = false;
+  // undecided: searches that ran out of budget, beams and centre rays; of them
+  // undecided_beams the beam caster's beams (the rest its shading's searches).
   uint64_t interval_evals = 0, point_evals = 0, undecided = 0, singular = 0;
+  uint64_t undecided_beams = 0;
   uint64_t overflows = 0;  // beam: queue entries with no room (render() throws on any: the queues hold every cell)
   uint64_t mean_value_evals = 0;  // beam: pieces confirmed by the mean-value form (~5 interval evaluations each)
   std::vector<vk::PassTime> passes;

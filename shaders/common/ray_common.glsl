@@ -96,6 +96,6 @@ vec3 shade(vec3 nrm, vec3 d) {
 void flush_counters() {
   if (g_interval_evals > 0u) atomicAdd(counters[kCounterIntervalEvals], g_interval_evals);
   if (g_point_evals > 0u) atomicAdd(counters[kCounterPointEvals], g_point_evals);
-  if (g_undecided > 0u) atomicAdd(counters[kCounterUndecided], g_undecided);
+  if (g_undecided > 0u) atomicAdd(counters[kCounterUndecidedSearch], g_undecided);
   if (g_singular > 0u) atomicAdd(counters[kCounterSingular], g_singular);
 }

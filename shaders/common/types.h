@@ -42,13 +42,16 @@ BC_CONST kThroughputEvals = 64;
 // Slots of the counter buffer (uint atomics), read back for the statistics.
 BC_CONST kCounterIntervalEvals = 0;
 BC_CONST kCounterPointEvals = 1;
-BC_CONST kCounterUndecided = 2;  // searches that ran out of budget
+BC_CONST kCounterUndecided = 2;  // beams whose search ran out of budget (the beam caster's casts)
 BC_CONST kCounterSingular = 3;   // hits whose gradient vanished (fallback normal)
 BC_CONST kCounterOverflow = 4;   // queue entries that found no room (counted by the argument passes, args.comp)
 BC_CONST kCounterMeanValueEvals = 5;  // mean-value-form evaluations (an interval gradient each)
 // Samples the centre-ray probe settled (no beam cast for them), with more
 // than one sample per pixel; with one, shading's hits queue counts them.
 BC_CONST kCounterProbeResolved = 6;
+// Centre-ray searches that ran out of budget (`--method ray`, the beam
+// caster's shading): counted apart from the beams, so each is checked alone.
+BC_CONST kCounterUndecidedSearch = 7;
 BC_CONST kCounterQueue = 8;      // + level: beams pushed into the queue of that level
 // Grids of the beam caster: 16-sample tiles refine to 1 sample in 5 levels;
 // 16 slots leave room for 2^15-sample tiles.
