@@ -164,14 +164,13 @@ float march_depth(vec3 o, vec3 d, vec2 piece, out bool more) {
 // length. A window search starts with 2 piece lengths, a far search with
 // 16: the window's centre ray passes within a pixel of the surface at the
 // piece, where the nodes above keep 0 and the search must descend through
-// them anyway. Measured at 512^2,
-// 1 bpp, against searches from the root (the same frames bit for bit on
-// the five benchmark scenes: the leaves met were the same): the search pass's
-// interval evaluations 16% fewer on Barth and the torus, 14% on Kummer, and
-// the pass 10-18% faster (Barth 7.7 -> 6.9 ms, Kummer 6.7 -> 5.8, blobs
-// 2.2 -> 1.8, in a slow spell); segments of 1 piece length in the window, or
-// of 2 in the far search, were no better. A NaN ratio compares false:
-// level 0.
+// them anyway. Measured at 512^2, 1 bpp, against searches from the root
+// (the same frames bit for bit on the five benchmark scenes: the leaves met
+// were the same): the search pass's interval evaluations 16% fewer on Barth
+// and the torus, 14% on Kummer, and the pass 10-18% faster (Barth 7.7 ->
+// 6.9 ms, Kummer 6.7 -> 5.8, blobs 2.2 -> 1.8, in a slow spell). A first
+// segment of 1 piece length in the window, or of 4, 8 or 32 in the far
+// search, was no better. A NaN ratio compares false: level 0.
 uint start_level(float len, float piece_len, float per) {
   float r = len / (per * piece_len);
   return uint(r >= 2.0) + uint(r >= 4.0) + uint(r >= 8.0) + uint(r >= 16.0);

@@ -16,10 +16,9 @@
 // nearest first. That skips the nodes above them, which near the surface
 // keep 0 anyway, and tests segments a node above would have rejected
 // (which they almost always reject too). A segment no longer than tol * t
-// is a leaf. The first
-// leaf that keeps 0 and where F changes sign is the hit, refined by
-// bisection on the sign of F; leaves that keep 0 without a sign change are
-// candidates (see kCandidateWindow).
+// is a leaf. The first leaf that keeps 0 and where F changes sign is the
+// hit, refined by bisection on the sign of F; leaves that keep 0 without a
+// sign change are candidates (see kCandidateWindow).
 
 #include "common/ray_common.glsl"
 
@@ -146,9 +145,8 @@ float search_end(RaySearch s) {
 }
 
 // First t in [t0, t1] where the surface is (or may be), or -1, searched
-// from node 2^first_level. A segment no longer than
-// fp.tol.x * t is a leaf; a leaf's sign change is refined to float
-// resolution.
+// from node 2^first_level. A segment no longer than fp.tol.x * t is a leaf;
+// a leaf's sign change is refined to float resolution.
 float search(vec3 o, vec3 d, float t0, float t1, uint first_level) {
   RaySearch s = search_begin(o, d, t0, t1, first_level);
   while (!search_step(s)) {}
