@@ -55,7 +55,8 @@ layout(push_constant) uniform P { BeamPass bp; };
 
 // This invocation's tallies, added to the frame's counters once at its end.
 // (The undecided count had an atomic at the budget check, which no lane
-// takes on the gallery but lavapipe runs at every node: counted here, the
+// takes on the gallery but which still cost at every node (a branch no lane
+// takes is skipped, not free: see the README's Measured): counted here, the
 // casts of the 4- and 2-px grids took 3-5% less time, Barth and Kummer at
 // 512^2, A/B with frames interleaved, the same frames.)
 uint g_interval_evals = 0u, g_mean_value_evals = 0u, g_undecided = 0u;

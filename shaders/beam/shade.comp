@@ -171,6 +171,7 @@ float march_depth(vec3 o, vec3 d, vec2 piece, out bool more) {
 // 6.9 ms, Kummer 6.7 -> 5.8, blobs 2.2 -> 1.8, in a slow spell). A first
 // segment of 1 piece length in the window, or of 4, 8 or 32 in the far
 // search, was no better. A NaN ratio compares false: level 0.
+const float kWindowFirstSegment = 2.0, kFarFirstSegment = 16.0;  // piece lengths
 uint start_level(float len, float piece_len, float per) {
   float r = len / (per * piece_len);
   return uint(r >= 2.0) + uint(r >= 4.0) + uint(r >= 8.0) + uint(r >= 16.0);
@@ -191,7 +192,7 @@ float search_depth(vec3 o, vec3 d, vec2 piece) {
   for (int k = 0; k < 2 && t < 0.0; ++k) {
     if (k == 1 && !(c < t1)) break;
     float t0 = k == 0 ? a : c, t2 = k == 0 ? c : t1;
-    t = search(o, d, t0, t2, start_level(t2 - t0, pl, k == 0 ? 2.0 : 16.0));
+    t = search(o, d, t0, t2, start_level(t2 - t0, pl, k == 0 ? kWindowFirstSegment : kFarFirstSegment));
   }
   return t;
 }
@@ -296,7 +297,7 @@ void main() {
       make_ray(vec2(px) + 0.5, o, d);
       float a;
       piece_window(o, d, piece, a, c, t1);  // not empty: the march pass queued the pixel
-      srch = search_begin(o, d, a, c, start_level(c - a, piece.y - piece.x, 2.0));
+      srch = search_begin(o, d, a, c, start_level(c - a, piece.y - piece.x, kWindowFirstSegment));
       far = false;
       iv0 = g_interval_evals;
       pt0 = g_point_evals;
@@ -313,7 +314,7 @@ void main() {
       fin = false;
       float t = search_end(srch);
       if (t < 0.0 && !far && c < t1) {  // nothing in the window: on to the far side
-        srch = search_begin(srch.o, srch.d, c, t1, start_level(t1 - c, piece.y - piece.x, 16.0));
+        srch = search_begin(srch.o, srch.d, c, t1, start_level(t1 - c, piece.y - piece.x, kFarFirstSegment));
         far = true;
         continue;
       }
