@@ -30,7 +30,9 @@ const char* const kRenderUsage =
     "usage: beamcast render [SCENE] [-o out.png] [--exr out.exr] [--stats out.json]\n"
     "                       [--width N] [--height N] [--bpp 1|4] [--expr F]\n"
     "                       [--method beam|ray|sample] [quality knobs]\n"
-    "                       [--widen fast|exact] [--device NAME|INDEX] [--validate]\n"
+    "                       [--widen fast|exact] [--form affine|mean-value] [--device NAME|INDEX] [--validate]\n"
+    "  --form F         beam: a polynomial's tight enclosure, its affine form (default) or the\n"
+    "                   mean-value form that other formulas use\n"
     "quality knobs (each overrides the scene's [render] key of the same name):\n"
     "  --samples N      sample: uniform steps along each ray (2..65536, default 256)\n"
     "  --depth-tol T    ray, sample: depth tolerance relative to depth (default 2^-16)\n"
@@ -61,7 +63,7 @@ Scene scene_from_args(const Args& a, const char* command) {
 
 int cmd_render(int argc, char** argv) {
   Args a(argc, argv, 2,
-         {"-o", "--exr", "--stats", "--width", "--height", "--bpp", "--method", "--expr", "--widen", "--device",
+         {"-o", "--exr", "--stats", "--width", "--height", "--bpp", "--method", "--expr", "--widen", "--form", "--device",
           "--samples", "--depth-tol", "--budget", "--tile", "--precision"},
          {"--validate", "--help", "-h"});
   if (a.has("--help") || a.has("-h")) {
@@ -82,6 +84,9 @@ int cmd_render(int argc, char** argv) {
   std::string widen = a.get("--widen").value_or("fast");
   if (widen != "fast" && widen != "exact") throw Error(ErrorKind::Usage, "--widen expects fast or exact");
   ro.widen_exact = widen == "exact";
+  std::string form = a.get("--form").value_or("affine");
+  if (form != "affine" && form != "mean-value") throw Error(ErrorKind::Usage, "--form expects affine or mean-value");
+  ro.affine = form == "affine";
 
   std::string stem = a.positional().empty() ? "default" : std::filesystem::path(a.positional()[0]).stem().string();
   std::string png = a.get("-o").value_or("out/" + stem + ".png");

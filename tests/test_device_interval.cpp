@@ -183,6 +183,102 @@ INSTANTIATE_TEST_SUITE_P(AllOpsAndSurfaces, DeviceSoundness,
                                   (std::get<1>(p.param) ? "_exact" : "_fast") + (std::get<2>(p.param) ? "_mvf" : "");
                          });
 
+// The affine form (shaders/lib/affine.glsl, the polynomial formulas'
+// enclosure in the beam caster's casts and shading's search): at random
+// points of random boxes, adversarial end points included, the exact F(p)
+// must lie in the form's range, over boxes (a noise symbol per axis) and
+// along ray segments (one symbol, as the search forms it). The form rounds
+// by its own a priori bounds, whatever the widening mode. And it must be
+// useful: finite on most boxes of the cases' scale.
+std::vector<int> affine_cases() {
+  std::vector<int> idx;
+  for (int i = 0; i < static_cast<int>(std::size(kCases)); ++i)
+    if (affine_supported(parse(kCases[i].formula))) idx.push_back(i);
+  return idx;
+}
+
+class DeviceAffineSoundness : public ::testing::TestWithParam<int> {};
+
+TEST_P(DeviceAffineSoundness, ExactValueLiesInTheFormOverBoxes) {
+  const Case& c = kCases[GetParam()];
+  Expr e = parse(c.formula);
+  DeviceEvaluator ev(test::device(), e, Evaluator::Affine);
+  std::mt19937 rng(777u + static_cast<unsigned>(GetParam()));
+  std::vector<Box> boxes = random_boxes(rng, c.scale);
+  std::vector<glm::vec2> got = ev.intervals(boxes);
+  long pairs = 0, violations = 0, finite = 0;
+  for (const glm::vec2& r : got) finite += std::isfinite(r.x) && std::isfinite(r.y);
+  std::string first;
+  for_points_inside(rng, boxes, [&](int i, const float* p) {
+    ++pairs;
+    Interval ref = eval_interval(e, Interval::point(p[0]), Interval::point(p[1]), Interval::point(p[2]));
+    if (got[i].x <= ref.lo && ref.hi <= got[i].y) return;
+    if (++violations == 1) {
+      const Box& b = boxes[i];
+      char buf[512];
+      std::snprintf(buf, sizeof buf,
+                    "box [%.9g,%.9g]x[%.9g,%.9g]x[%.9g,%.9g] point (%.9g,%.9g,%.9g): exact in [%.17g, %.17g], "
+                    "form [%.9g, %.9g]",
+                    b.lo.x, b.hi.x, b.lo.y, b.hi.y, b.lo.z, b.hi.z, p[0], p[1], p[2], ref.lo, ref.hi, got[i].x,
+                    got[i].y);
+      first = buf;
+    }
+  });
+  EXPECT_EQ(violations, 0) << c.name << " (" << c.formula << "): " << violations << " of " << pairs
+                           << " pairs; first: " << first;
+  EXPECT_GT(finite, kBoxes / 2) << c.name << ": the form is the whole line on most boxes";
+  test::expect_no_validation();
+}
+
+TEST_P(DeviceAffineSoundness, ExactValueLiesInTheFormAlongSegments) {
+  const Case& c = kCases[GetParam()];
+  Expr e = parse(c.formula);
+  DeviceEvaluator ev(test::device(), e, Evaluator::Affine, {}, false, false, true);
+  std::mt19937 rng(991u + static_cast<unsigned>(GetParam()));
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f), u01(0.0f, 1.0f);
+  std::vector<Segment> segs(kBoxes);
+  for (Segment& s : segs) {
+    for (int a = 0; a < 3; ++a) {
+      s.o[a] = 2.0f * c.scale * u(rng);  // an eye outside the box, as a camera's
+      s.d[a] = u(rng);
+      if (u01(rng) < 0.05f) s.d[a] = adversarial(rng) * 1e-5f;  // axis-parallel, tiny and denormal slopes
+    }
+    float t0 = 3.0f * u01(rng), w = 3.0f * std::pow(10.0f, -7.0f * u01(rng));
+    s.t0 = t0;
+    s.t1 = u01(rng) < 0.05f ? t0 : t0 + w;  // some segments are points
+  }
+  std::vector<glm::vec2> got = ev.segment_ranges(segs);
+  long pairs = 0, violations = 0;
+  std::string first;
+  for (size_t i = 0; i < segs.size(); ++i)
+    for (int k = 0; k < kPointsPerBox; ++k) {
+      const Segment& s = segs[i];
+      float t = inside(rng, s.t0, s.t1);
+      // The exact point o + t d, enclosed in double.
+      Interval X[3];
+      for (int a = 0; a < 3; ++a)
+        X[a] = iv::apply(Op::Add, Interval::point(s.o[a]),
+                         iv::apply(Op::Mul, Interval::point(t), Interval::point(s.d[a]), 0), 0);
+      Interval ref = eval_interval(e, X[0], X[1], X[2]);
+      ++pairs;
+      if (got[i].x <= ref.lo && ref.hi <= got[i].y) continue;
+      if (++violations == 1) {
+        char buf[512];
+        std::snprintf(buf, sizeof buf,
+                      "o (%.9g,%.9g,%.9g) d (%.9g,%.9g,%.9g) t in [%.9g,%.9g] at %.9g: exact in [%.17g, %.17g], "
+                      "form [%.9g, %.9g]",
+                      s.o.x, s.o.y, s.o.z, s.d.x, s.d.y, s.d.z, s.t0, s.t1, t, ref.lo, ref.hi, got[i].x, got[i].y);
+        first = buf;
+      }
+    }
+  EXPECT_EQ(violations, 0) << c.name << " (" << c.formula << "): " << violations << " of " << pairs
+                           << " pairs; first: " << first;
+  test::expect_no_validation();
+}
+
+INSTANTIATE_TEST_SUITE_P(PolynomialOpsAndSurfaces, DeviceAffineSoundness, ::testing::ValuesIn(affine_cases()),
+                         [](const auto& p) { return std::string(kCases[p.param].name); });
+
 // The interval gradient itself (the generated code drops structural zeros
 // and folds constant derivatives, engine/codegen/interval_emit.cpp): at
 // random points of random boxes, the derivatives of F (forward mode in

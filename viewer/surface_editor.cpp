@@ -31,6 +31,7 @@ std::string SurfaceEditor::key(const Scene& s, const RenderOptions& o) {
   k += "|";
   k += method_name(o.method);
   append_num(k, o.widen_exact ? 1 : 0);
+  append_num(k, o.affine ? 1 : 0);
   return k;
 }
 

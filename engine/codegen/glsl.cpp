@@ -30,6 +30,7 @@ const char* lib_of(Evaluator w) {
     case Evaluator::Gradient: return "lib/gradient.glsl";
     case Evaluator::IntervalGradient: return "lib/interval_gradient.glsl";
     case Evaluator::PointBound: return "lib/interval.glsl";  // its `deferred` section
+    case Evaluator::Affine: return "lib/affine.glsl";
   }
   return "";
 }
@@ -65,7 +66,99 @@ std::string expand_includes(std::string_view text, std::set<std::string>& seen) 
 
 }  // namespace
 
+bool affine_supported(const Expr& e) {
+  for (const Node& n : e.nodes) {
+    if (!e.uses(n.op)) continue;  // unreachable
+    switch (n.op) {
+      case Op::Const:
+      case Op::VarX:
+      case Op::VarY:
+      case Op::VarZ:
+      case Op::Neg:
+      case Op::Add:
+      case Op::Sub:
+      case Op::Mul: break;
+      case Op::PowI:
+        if (n.n < 0) return false;
+        break;
+      case Op::Div:
+      case Op::Pow:
+      case Op::Sqrt:
+      case Op::Exp:
+      case Op::Log:
+      case Op::Sin:
+      case Op::Cos:
+      case Op::Tan:
+      case Op::Atan:
+      case Op::Abs:
+      case Op::Min:
+      case Op::Max: return false;
+    }
+  }
+  return true;
+}
+
+namespace {
+// The affine evaluator: one library call per node; a product with a
+// constant scales by its float middle and radius.
+std::string generate_affine_evaluator(const Expr& e) {
+  if (!affine_supported(e)) throw Error(ErrorKind::Internal, "the affine evaluator does not take: " + e.formula);
+  std::ostringstream os;
+  os << "// Generated from: " << e.formula << "\n" << "AF bc_f_affine(AF X, AF Y, AF Z) {\n";
+  auto konst = [&](int i, float& k, float& kr) {
+    const Node& n = e.nodes[i];
+    if (n.op != Op::Const) return false;
+    k = static_cast<float>(0.5 * (n.lo + n.hi));
+    kr = codegen::float_up(std::max(n.hi - static_cast<double>(k), static_cast<double>(k) - n.lo));
+    return true;
+  };
+  for (size_t i = 0; i < e.nodes.size(); ++i) {
+    const Node& n = e.nodes[i];
+    os << "  AF v" << i << " = ";
+    float k = 0, kr = 0;
+    switch (n.op) {
+      case Op::Const:
+        konst(static_cast<int>(i), k, kr);
+        os << "af_const(" << float_lit(k) << ", " << float_lit(kr) << ")";
+        break;
+      case Op::VarX: os << "X"; break;
+      case Op::VarY: os << "Y"; break;
+      case Op::VarZ: os << "Z"; break;
+      case Op::Neg: os << "af_neg(v" << n.a << ")"; break;
+      case Op::Add: os << "af_add(v" << n.a << ", v" << n.b << ")"; break;
+      case Op::Sub: os << "af_sub(v" << n.a << ", v" << n.b << ")"; break;
+      case Op::Mul:
+        if (konst(n.a, k, kr)) os << "af_scale(v" << n.b << ", " << float_lit(k) << ", " << float_lit(kr) << ")";
+        else if (konst(n.b, k, kr)) os << "af_scale(v" << n.a << ", " << float_lit(k) << ", " << float_lit(kr) << ")";
+        else if (n.a == n.b) os << "af_sq(v" << n.a << ")";
+        else os << "af_mul(v" << n.a << ", v" << n.b << ")";
+        break;
+      case Op::PowI:
+        if (n.n == 2) os << "af_sq(v" << n.a << ")";
+        else os << "af_powi(v" << n.a << ", " << n.n << ")";
+        break;
+      case Op::Div:
+      case Op::Pow:
+      case Op::Sqrt:
+      case Op::Exp:
+      case Op::Log:
+      case Op::Sin:
+      case Op::Cos:
+      case Op::Tan:
+      case Op::Atan:
+      case Op::Abs:
+      case Op::Min:
+      case Op::Max: os << "AF(0.0, AF_S(0.0), IV_INF)"; break;  // unreachable (affine_supported)
+    }
+    os << ";\n";
+  }
+  os << "  return v" << e.root << ";\n}\n";
+  return os.str();
+}
+}  // namespace
+
 std::string generate_evaluator(const Expr& e, Evaluator w) {
+  if (w == Evaluator::Affine) return generate_affine_evaluator(e);
   if (w == Evaluator::Interval || w == Evaluator::IntervalGradient)
     return codegen::generate_interval_evaluator(e, w == Evaluator::IntervalGradient);
   if (w == Evaluator::PointBound) return codegen::generate_point_bound_evaluator(e);

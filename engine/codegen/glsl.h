@@ -21,15 +21,23 @@
 
 namespace beamcast {
 
-enum class Evaluator { Interval, Point, Gradient, IntervalGradient, PointBound };
+enum class Evaluator { Interval, Point, Gradient, IntervalGradient, PointBound, Affine };
 
 struct ShaderOptions {
   // BC_WIDEN_EXACT: every op widened to the exact next float; else polynomial
   // formulas defer their rounding to one widening of the result and the
   // other ops use the cheaper per-op widening (shaders/lib/interval.glsl).
   bool widen_exact = false;
+  // Polynomial formulas take the affine form where the beam caster needs a
+  // tight enclosure (its casts, shading's search: shaders/lib/affine.glsl);
+  // false: the mean-value form, as other formulas do.
+  bool affine = true;
   std::vector<std::pair<std::string, std::string>> defines;
 };
+
+// Whether the affine evaluator takes the formula (AF bc_f_affine(AF X, AF Y,
+// AF Z), shaders/lib/affine.glsl): +, -, *, integer powers >= 0, constants.
+bool affine_supported(const Expr& e);
 
 // The generated body of one evaluator (a GLSL function definition).
 std::string generate_evaluator(const Expr& e, Evaluator which);

@@ -112,14 +112,21 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     from_cache_ = from_cache_ && k.spirv_from_cache;
     return std::move(k.kernel);
   };
+  // The casts' enclosure (cast.comp's BC_CAST_FORM): a polynomial's affine
+  // form on every grid, else the mean-value form on the narrow beams'
+  // grids and the natural extension on the others.
+  affine_ = so.affine && affine_supported(e);
   for (int mv = 0; mv < 2; ++mv)
     for (int last = 0; last < 2; ++last) {
+      if (affine_ && mv == 0) continue;  // not used
+      const int form = affine_ ? 2 : mv;
       ShaderOptions cso = so;
-      cso.defines.emplace_back("BC_CAST_MEAN_VALUE", std::to_string(mv));
+      cso.defines.emplace_back("BC_CAST_FORM", std::to_string(form));
       cso.defines.emplace_back("BC_CAST_LAST", std::to_string(last));
       cso.defines.emplace_back("BC_CAST_REFILL", ctx.subgroup_ballot() ? "1" : "0");
       std::vector<Evaluator> evs = {Evaluator::Interval};
-      if (mv) evs.insert(evs.end(), {Evaluator::IntervalGradient, Evaluator::PointBound});
+      if (form == 1) evs.insert(evs.end(), {Evaluator::IntervalGradient, Evaluator::PointBound});
+      if (form == 2) evs.push_back(Evaluator::Affine);
       cast_[mv][last] = build("beam/cast.comp", evs, {kU, kS, kS, kS, kS, kS}, "cast", cso);
     }
   args_kernel_ = build("beam/args.comp", {}, {kS, kS}, "args", so);
@@ -158,7 +165,14 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     const bool search = b.pass == 2 || b.pass == 5;
     sso.defines.emplace_back("BC_RAY_MEAN_VALUE", search ? "1" : "0");
     std::vector<Evaluator> evs = {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient};
-    if (search) evs.insert(evs.end(), {Evaluator::IntervalGradient, Evaluator::PointBound});
+    // The search's enclosure along the ray (shaders/common/ray_search.glsl):
+    // a polynomial's affine form in the ray's depth, else the natural
+    // extension and the mean-value form.
+    const bool affine = search && affine_;
+    if (affine) evs.push_back(Evaluator::Affine);
+    else if (search) evs.insert(evs.end(), {Evaluator::IntervalGradient, Evaluator::PointBound});
+    sso.defines.emplace_back("BC_RAY_AFFINE", affine ? "1" : "0");
+    sso.defines.emplace_back("BC_AF_DIM", "1");
     *b.kernel = build("beam/shade.comp", evs, {kU, kS, kS, kS, kS, kS, kS, kS}, b.name, sso);
   }
   // Per grid, then per probed grid's cast queue.
@@ -232,7 +246,8 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
     // The last binding is the frame parameters again, as a storage buffer
     // (the camera's fields, see FrameParams in shaders/common/types.h).
     for (auto& by_last : cast_)
-      for (auto& k : by_last) k->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
+      for (auto& k : by_last)
+        if (k) k->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
     args_kernel_->bind({&counters, args_.get()});
     for (auto& k : probe_)
       if (k) k->bind({&params, queue_.get(), &counters, samples_.get(), work_.get(), &params});
@@ -325,7 +340,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
       args_at = (gpu::kMaxBeamLevels + l) * sizeof(glm::uvec4);
     }
     std::string label = "cast " + std::to_string(side) + unit;
-    const vk::Kernel& k = *cast_[side <= opts_.mean_value_max_side * spp ? 1 : 0][last ? 1 : 0];
+    const vk::Kernel& k = *cast_[affine_ || side <= opts_.mean_value_max_side * spp ? 1 : 0][last ? 1 : 0];
     const uint32_t first_threads =
         cast_groups_ ? std::min(tiles_, std::max(cast_groups_ * gpu::kLocalSize1D,
                                                  (tiles_ + gpu::kPersistentItems - 1) / gpu::kPersistentItems))

@@ -29,8 +29,10 @@ struct BeamOptions {
   // grazing incidence the surface's depth varies across a pixel by many
   // piece depths: 32 covers the torus rim at 512^2 (4 left 3.8k pixels short).
   float window = 32.0f;
-  // Beams up to this many pixels wide confirm pieces with the mean-value
-  // form (tighter near the surface, ~6 natural evaluations each; 0: never).
+  // Non-polynomial formulas (polynomials take the affine form on every grid,
+  // ShaderOptions::affine): beams up to this many pixels wide confirm
+  // pieces with the mean-value form (tighter near the surface, ~6 natural
+  // evaluations each; 0: never).
   // Measured: ~10% faster than 16 or 2 on the gallery; since the interval
   // gradient is specialised (engine/codegen/interval_emit.cpp), 8 and 16 are
   // within noise of 4 (Kummer, Barth, torus at 512^2, frames interleaved).
@@ -96,7 +98,8 @@ class BeamScheduler {
   double compile_ms_ = 0.0;
   bool from_cache_ = true;
   // The casts: [mean-value form][last grid] (BC_CAST_MEAN_VALUE, BC_CAST_LAST).
-  std::unique_ptr<vk::Kernel> cast_[2][2];
+  std::unique_ptr<vk::Kernel> cast_[2][2];  // [second form][last grid]; with affine_ only [1]
+  bool affine_ = false;  // the casts and the search use the affine form (a polynomial formula)
   std::unique_ptr<vk::Kernel> args_kernel_;
   // The probe: [1] with one sample per pixel (BC_PROBE_HITS_QUEUE), [0] otherwise.
   std::unique_ptr<vk::Kernel> probe_[2];

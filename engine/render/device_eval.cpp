@@ -9,23 +9,27 @@
 namespace beamcast {
 
 DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluator which, const ShaderOptions& opts,
-                                 bool throughput, bool with_gradients)
-    : ctx_(ctx), which_(which), with_gradients_(with_gradients) {
+                                 bool throughput, bool with_gradients, bool segments)
+    : ctx_(ctx), which_(which), with_gradients_(with_gradients), segments_(segments) {
   if (throughput && which != Evaluator::Interval) throw Error(ErrorKind::Internal, "throughput mode is interval only");
   if (with_gradients && which != Evaluator::IntervalGradient)
     throw Error(ErrorKind::Internal, "interval gradients need the interval-gradient evaluator");
+  if (segments && which != Evaluator::Affine) throw Error(ErrorKind::Internal, "segments need the affine evaluator");
   auto t0 = std::chrono::steady_clock::now();
   ShaderOptions o = opts;
   // Modes of shaders/eval/eval.comp: the interval-gradient evaluator through
   // the mean-value form it serves (mode 4), or its own enclosures (mode 5).
   const char* mode = throughput                               ? "3"
                      : with_gradients                         ? "5"
+                     : segments                               ? "8"
+                     : which == Evaluator::Affine             ? "7"
                      : which == Evaluator::IntervalGradient   ? "4"
                      : which == Evaluator::Gradient           ? "2"
                      : which == Evaluator::Point              ? "1"
                      : which == Evaluator::PointBound         ? "6"
                                                               : "0";
   o.defines.emplace_back("BC_EVAL_MODE", mode);
+  o.defines.emplace_back("BC_AF_DIM", segments ? "1" : "3");
   std::vector<Evaluator> evs =
       which == Evaluator::IntervalGradient
           ? std::vector<Evaluator>{Evaluator::Interval, Evaluator::IntervalGradient, Evaluator::PointBound}
@@ -91,8 +95,23 @@ std::vector<std::array<glm::vec2, 4>> DeviceEvaluator::interval_gradients(const 
   return r;
 }
 
+std::vector<glm::vec2> DeviceEvaluator::segment_ranges(const std::vector<Segment>& segs) {
+  if (!segments_) throw Error(ErrorKind::Internal, "not a segment evaluator");
+  std::vector<glm::vec4> in, out;
+  in.reserve(2 * segs.size());
+  for (const Segment& s : segs) {
+    in.emplace_back(s.o, s.t0);
+    in.emplace_back(s.d, s.t1);
+  }
+  run(in, static_cast<uint32_t>(segs.size()), out);
+  std::vector<glm::vec2> r(out.size());
+  for (size_t i = 0; i < out.size(); ++i) r[i] = {out[i].x, out[i].y};
+  return r;
+}
+
 std::vector<glm::vec2> DeviceEvaluator::intervals(const std::vector<Box>& boxes) {
-  if ((which_ != Evaluator::Interval && which_ != Evaluator::IntervalGradient) || with_gradients_)
+  if ((which_ != Evaluator::Interval && which_ != Evaluator::IntervalGradient && which_ != Evaluator::Affine) ||
+      with_gradients_ || segments_)
     throw Error(ErrorKind::Internal, "not an interval evaluator");
   std::vector<glm::vec4> out;
   run(box_inputs(boxes), static_cast<uint32_t>(boxes.size()), out);

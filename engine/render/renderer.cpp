@@ -33,6 +33,7 @@ Renderer::Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptio
   auto t0 = std::chrono::steady_clock::now();
   ShaderOptions so;
   so.widen_exact = opts.widen_exact;
+  so.affine = opts.affine;
   // params (uniform), pixels, counters, params again (storage: the camera's fields).
   const std::vector<VkDescriptorType> per_pixel_bindings{
       VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
@@ -72,8 +73,8 @@ Renderer::Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptio
 Renderer::~Renderer() = default;
 
 void Renderer::set_options(const RenderOptions& opts) {
-  if (opts.method != opts_.method || opts.widen_exact != opts_.widen_exact)
-    throw Error(ErrorKind::Usage, "set_options: the method and the widening need a new Renderer");
+  if (opts.method != opts_.method || opts.widen_exact != opts_.widen_exact || opts.affine != opts_.affine)
+    throw Error(ErrorKind::Usage, "set_options: the method, the widening and the form need a new Renderer");
   if (beam_) beam_->set_options(opts.beam);
   opts_ = opts;
 }

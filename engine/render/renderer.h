@@ -20,6 +20,7 @@ struct RenderOptions {
   Method method = Method::Beam;
   BeamOptions beam;  // --method beam's knobs
   bool widen_exact = false;  // exact next-float widening instead of the cheaper sound one
+  bool affine = true;        // ShaderOptions::affine (--form affine|mean-value)
   // Leaf extent of the depth search relative to depth: 2^-16 keeps the depth
   // error of a tangent (no sign change) leaf below 1e-5, 10x under the 1e-4
   // the tests ask, while costing only ~16 levels.

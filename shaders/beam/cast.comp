@@ -19,14 +19,25 @@
 // BeamOptions::coarse_precision of that, half: their pieces are only where
 // their children start, and a tighter start saves the children's and the
 // probe's steps.)
-// On beams up to BeamOptions::mean_value_max_side samples wide (their own
-// pipeline, BC_CAST_MEAN_VALUE: the inlined interval-gradient code slows
-// every iteration of the search, so the host casts wider beams with a
-// pipeline without it), a piece the natural extension keeps must also pass
-// the mean-value form (see mean_value_in_beam), whose excess shrinks with
-// the square of the box: without it a one-pixel beam's piece can pass 20-30
-// piece lengths in front of the surface, fattening silhouettes and leaving
-// the depth to a long search.
+// The root containment test's enclosure of F over a piece (BC_CAST_FORM,
+// the host's choice per pipeline):
+//  2: polynomial formulas, every grid: the affine form of F in the beam's
+//     own coordinates (depth, x and y across the beam; af_coord below,
+//     shaders/lib/affine.glsl), whose excess shrinks with the square of the
+//     piece, from one pass over the formula;
+//  1: other formulas, beams up to BeamOptions::mean_value_max_side samples
+//     wide: the natural extension, and where it keeps 0 the mean-value form
+//     (see mean_value_in_beam), whose excess also shrinks with the square of
+//     the piece but needs an interval gradient;
+//  0: other formulas, wider beams: the natural extension alone (the inlined
+//     interval-gradient code would slow every node of their searches).
+// Without a quadratic form a one-pixel beam's piece can pass 20-30 piece
+// lengths in front of the surface, fattening silhouettes and leaving the
+// depth to a long search. Measured at 512^2 (A/B, frames interleaved)
+// against form 1 on the 4-, 2- and 1-px grids and 0 above: the casts'
+// interval evaluations 45-60% fewer on Barth, Kummer and the torus and
+// the casts 2-2.5x faster, with fewer false hits (Barth 188 -> 3, Kummer
+// 239 -> 33 of 65536 pixels at 256^2) and no pixel missed.
 // A beam that found a piece pushes its four 2x2 children into the next
 // grid's queue, each to search from the piece's near end (everything nearer
 // was proven empty for the parent, so for the children). A child's surface
@@ -131,11 +142,50 @@ vec2 ray_box(vec2 a, vec2 b, float ma, float mb, vec2 W) {
 // the search costs at every node (hoisted, the casts of the 4-, 2- and
 // 1-px grids took 8-10% less time: Kummer, Barth at 512^2, same frames).
 struct BeamCentre {
-  BeamRays mr;  // the rays through the rectangle's centre (m_sx, m_sy): point intervals
+  BeamRays mr;  // the rays through the rectangle's centre (m_sx, m_sy): point intervals (form 1)
   float hx, hy;  // half-widths of the rectangle: SX - m_sx and SY - m_sy lie in [-h, h]
+  vec2 m;  // (m_sx, m_sy)
 };
 
-#if BC_CAST_MEAN_VALUE
+#if BC_CAST_FORM != 0
+BeamCentre beam_centre(vec2 SX, vec2 SY) {
+  vec2 m = vec2(0.5 * (SX.x + SX.y), 0.5 * (SY.x + SY.y));
+  vec2 dx = i_sub(SX, vec2(m.x)), dy = i_sub(SY, vec2(m.y));
+#if BC_CAST_FORM == 1
+  BeamRays mr = beam_rays(vec2(m.x), vec2(m.y));
+#else
+  BeamRays mr;
+#endif
+  return BeamCentre(mr, max(-dx.x, dx.y), max(-dy.x, dy.y), m);
+}
+#endif
+
+#if BC_CAST_FORM == 2
+// One world coordinate of the piece as an affine form in the symbols
+// (depth, sx, sy): w = mw + hw e0, sx = m.x + hx e1, sy = m.y + hy e2. e, f,
+// l0, l1: that coordinate of the eye, the forward axis and the two lateral
+// steps. Perspective: e + w (f + sx l0 + sy l1), whose product w * (hx e1
+// l0 + hy e2 l1) leaves hw (|hx l0| + |hy l1|) to the remainder;
+// orthographic: e + sx l0 + sy l1 + w f, exactly linear. Rounding: each
+// component within 4 ulps of its terms' magnitudes (at most 4 ops deep).
+AF af_coord(float e, float f, float l0, float l1, BeamCentre c, float mw, float hw) {
+  float bx = c.hx * l0, by = c.hy * l1;
+  if (fp.eye.w == 0.0) {
+    float b = f + c.m.x * l0 + c.m.y * l1;
+    float mb = abs(f) + abs(c.m.x * l0) + abs(c.m.y * l1);
+    AF a = AF(e + mw * b, vec3(hw * b, mw * bx, mw * by), 0.0);
+    float t = abs(e) + mw * mb + hw * mb + mw * (abs(bx) + abs(by));
+    a.r = af_up(hw * (abs(bx) + abs(by)) + (4.0 * IV_EPS) * t);
+    return a;
+  }
+  float t = abs(e) + abs(c.m.x * l0) + abs(c.m.y * l1) + abs(mw * f);
+  AF a = AF(e + c.m.x * l0 + c.m.y * l1 + mw * f, vec3(hw * f, bx, by), 0.0);
+  a.r = af_up((4.0 * IV_EPS) * (t + af_l1(a.s)));
+  return a;
+}
+#endif
+
+#if BC_CAST_FORM == 1
 // The mean-value form of G = F o P^-1 in the beam's own coordinates: with
 // grad F over the piece's world box, G's partial derivatives are
 // dG/dw = grad F . B, dG/dsx = grad F . (k*a*r) w (orthographic: without w),
@@ -150,11 +200,7 @@ struct BeamCentre {
 // products and sums, rounded up at the end, where interval products took
 // 4 products and 6 comparisons each. (The derivatives themselves stay
 // interval dot products: their terms cancel for rays along the surface.)
-BeamCentre beam_centre(vec2 SX, vec2 SY) {
-  vec2 m = vec2(0.5 * (SX.x + SX.y), 0.5 * (SY.x + SY.y));
-  vec2 dx = i_sub(SX, vec2(m.x)), dy = i_sub(SY, vec2(m.y));
-  return BeamCentre(beam_rays(vec2(m.x), vec2(m.y)), max(-dx.x, dx.y), max(-dy.x, dy.y));
-}
+//
 // Deferred rounding for the beam's own arithmetic (as the generated
 // evaluators do, engine/codegen/interval_emit.cpp): end points in float,
 // widened once by a bound on their rounding error. Per node of every
@@ -234,7 +280,7 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
   W.x = max(W.x, 0.0);  // depths are >= near >= 0 (W.x is rounded down from one)
   vec2 X = ray_box(br.ax, br.bx, br.ma.x, br.mb.x, W), Y = ray_box(br.ay, br.by, br.ma.y, br.mb.y, W),
        Z = ray_box(br.az, br.bz, br.ma.z, br.mb.z, W);
-#if BC_CAST_MEAN_VALUE
+#if BC_CAST_FORM == 1
   vec2 X0 = X, Y0 = Y, Z0 = Z;  // the whole piece's box, for the mean-value form
 #endif
   // Clip to the scene box: points outside are never surface.
@@ -243,7 +289,18 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
   Z = vec2(max(Z.x, fp.box_lo.z), min(Z.y, fp.box_hi.z));
   if (X.x > X.y || Y.x > Y.y || Z.x > Z.y) return false;
   g_interval_evals++;
-#if BC_CAST_MEAN_VALUE
+#if BC_CAST_FORM == 2
+  // The affine form bounds F over the whole piece, not only its part inside
+  // the scene box: a piece that excludes 0 everywhere excludes it there too.
+  // It replaces the natural extension as well, which rejects little that
+  // the form keeps: intersected with it, 1.5-3% fewer evaluations and frames
+  // 1-4% slower (Barth, Kummer, torus at 512^2, A/B, frames interleaved).
+  g_mean_value_evals++;
+  float mw = 0.5 * (W.x + W.y), hw = upw(max(mw - W.x, W.y - mw), 1.0, 0.0);
+  vec3 e = g_eye, f = g_forward, l0 = g_lat0, l1 = g_lat1;
+  vec2 range = af_range(bc_f_affine(af_coord(e.x, f.x, l0.x, l1.x, c, mw, hw), af_coord(e.y, f.y, l0.y, l1.y, c, mw, hw),
+                                    af_coord(e.z, f.z, l0.z, l1.z, c, mw, hw)));
+#elif BC_CAST_FORM == 1
   // The natural extension over the whole piece's box is the interval
   // gradient's value part, then the mean-value form in the beam's
   // coordinates confirms. The form bounds G over the whole piece, so its
@@ -318,7 +375,7 @@ Beam start_beam(uint i) {
   // Its width at depth w: w * slope (perspective) or slope (orthographic).
   b.slope = max((b.SX.y - b.SX.x) * fp.forward.w * fp.right.w, (b.SY.y - b.SY.x) * fp.forward.w);
   b.br = beam_rays(b.SX, b.SY);
-#if BC_CAST_MEAN_VALUE
+#if BC_CAST_FORM != 0
   b.centre = beam_centre(b.SX, b.SY);
 #endif
   vec2 wb = beam_box_depths(b.br);

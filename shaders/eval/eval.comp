@@ -8,7 +8,10 @@
 // 4: the mean-value form over a box (shaders/common/mvf.glsl), as mode 0;
 // 5: the interval gradient over a box (out: two vec4 per box, (v, dF/dx) and
 // (dF/dy, dF/dz), all empty where F is undefined on the whole box);
-// 6: the point bound (in: one vec4 point; out: vec2 (lo, hi)).
+// 6: the point bound (in: one vec4 point; out: vec2 (lo, hi));
+// 7: the affine form over a box (BC_AF_DIM 3, a symbol per axis), as mode 0;
+// 8: the affine form along a ray segment (BC_AF_DIM 1; in: (o.xyz, t0),
+// (d.xyz, t1); out: vec2 (lo, hi)), as shading's search forms it.
 layout(local_size_x = kLocalSize1D) in;
 layout(std140, set = 0, binding = 0) uniform U { EvalParams ep; };
 layout(std430, set = 0, binding = 1) readonly buffer In { vec4 inputs[]; };
@@ -40,6 +43,15 @@ void main() {
   outputs[i] = bc_f_gradient(inputs[i].xyz);
 #elif BC_EVAL_MODE == 6
   outputs[i] = vec4(bc_f_point_bound(inputs[i].xyz), 0.0, 0.0);
+#elif BC_EVAL_MODE == 7
+  vec4 lo = inputs[2 * i], hi = inputs[2 * i + 1];
+  AF v = bc_f_affine(af_box(vec2(lo.x, hi.x), 0), af_box(vec2(lo.y, hi.y), 1), af_box(vec2(lo.z, hi.z), 2));
+  outputs[i] = vec4(af_range(v), 0.0, 0.0);
+#elif BC_EVAL_MODE == 8
+  vec4 o = inputs[2 * i], d = inputs[2 * i + 1];
+  float m = 0.5 * (o.w + d.w), h = upw(max(m - o.w, d.w - m), 1.0, 0.0);
+  AF v = bc_f_affine(af_ray(o.x, d.x, m, h), af_ray(o.y, d.y, m, h), af_ray(o.z, d.z, m, h));
+  outputs[i] = vec4(af_range(v), 0.0, 0.0);
 #else
   vec4 lo = inputs[2 * i], hi = inputs[2 * i + 1];
   vec2 acc = IV_EMPTY;

@@ -11,6 +11,7 @@ layout(std430, set = 0, binding = 1) writeonly buffer Out { Pixel pixels[]; };
 layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
 
 #define BC_RAY_MEAN_VALUE 0  // the baseline keeps natural interval arithmetic
+#define BC_RAY_AFFINE 0
 #include "common/ray_search.glsl"
 
 void main() {
