@@ -295,7 +295,7 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
   // It replaces the natural extension as well, which rejects little that
   // the form keeps: intersected with it, 1.5-3% fewer evaluations and frames
   // 1-4% slower (Barth, Kummer, torus at 512^2, A/B, frames interleaved).
-  g_mean_value_evals++;
+  // (Counted as one interval evaluation: it is the node's one enclosure.)
   float mw = 0.5 * (W.x + W.y), hw = upw(max(mw - W.x, W.y - mw), 1.0, 0.0);
   vec3 e = g_eye, f = g_forward, l0 = g_lat0, l1 = g_lat1;
   vec2 range = af_range(bc_f_affine(af_coord(e.x, f.x, l0.x, l1.x, c, mw, hw), af_coord(e.y, f.y, l0.y, l1.y, c, mw, hw),
