@@ -56,9 +56,9 @@ struct RenderStats {
   uint64_t interval_evals = 0, point_evals = 0, undecided = 0, singular = 0;
   uint64_t undecided_beams = 0;
   uint64_t overflows = 0;  // beam: queue entries with no room (render() throws on any: the queues hold every cell)
-  // beam: pieces confirmed by the mean-value form (~5 interval evaluations
-  // each; non-polynomial formulas, or --form mean-value). A polynomial's
-  // affine form replaces the natural extension: one interval evaluation.
+  // beam: the casts' evaluations of their tight form besides the natural
+  // one: the mean-value form's (an interval gradient, ~5 interval
+  // evaluations each) or, for a polynomial, the affine form's.
   uint64_t mean_value_evals = 0;
   std::vector<vk::PassTime> passes;
   std::vector<uint64_t> beams_per_level;  // beam: that reached each grid

@@ -292,14 +292,21 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
 #if BC_CAST_FORM == 2
   // The affine form bounds F over the whole piece, not only its part inside
   // the scene box: a piece that excludes 0 everywhere excludes it there too.
-  // It replaces the natural extension as well, which rejects little that
-  // the form keeps: intersected with it, 1.5-3% fewer evaluations and frames
-  // 1-4% slower (Barth, Kummer, torus at 512^2, A/B, frames interleaved).
-  // (Counted as one interval evaluation: it is the node's one enclosure.)
+  // It is intersected with the natural extension over the clipped box: on
+  // wide pieces a high power of a form whose range is wide (the heart's
+  // cube) leaves a remainder far wider than the interval power, and there
+  // the natural extension rejects what the form keeps. Measured at 512^2
+  // (A/B, frames interleaved) against the form alone: the heart 24 -> 21.5
+  // ms with a third fewer evaluations (128^2: 5.0 -> 3.7 ms, half), Barth
+  // 2-3% slower, Kummer and the torus level. (Counted as an interval and
+  // a mean-value evaluation, as form 1's two are.)
+  g_mean_value_evals++;
   float mw = 0.5 * (W.x + W.y), hw = upw(max(mw - W.x, W.y - mw), 1.0, 0.0);
   vec3 e = g_eye, f = g_forward, l0 = g_lat0, l1 = g_lat1;
   vec2 range = af_range(bc_f_affine(af_coord(e.x, f.x, l0.x, l1.x, c, mw, hw), af_coord(e.y, f.y, l0.y, l1.y, c, mw, hw),
                                     af_coord(e.z, f.z, l0.z, l1.z, c, mw, hw)));
+  vec2 nat = bc_f_interval(X, Y, Z);
+  range = vec2(max(range.x, nat.x), min(range.y, nat.y));
 #elif BC_CAST_FORM == 1
   // The natural extension over the whole piece's box is the interval
   // gradient's value part, then the mean-value form in the beam's

@@ -45,7 +45,7 @@ BC_CONST kCounterPointEvals = 1;
 BC_CONST kCounterUndecided = 2;  // beams whose search ran out of budget (the beam caster's casts)
 BC_CONST kCounterSingular = 3;   // hits whose gradient vanished (fallback normal)
 BC_CONST kCounterOverflow = 4;   // queue entries that found no room (counted by the argument passes, args.comp)
-BC_CONST kCounterMeanValueEvals = 5;  // mean-value-form evaluations (an interval gradient each; not the affine form)
+BC_CONST kCounterMeanValueEvals = 5;  // the casts' tight-form evaluations: mean-value (an interval gradient) or affine
 // Samples the centre-ray probe settled (no beam cast for them), with more
 // than one sample per pixel; with one, shading's hits queue counts them.
 BC_CONST kCounterProbeResolved = 6;
