@@ -68,6 +68,11 @@ const Case kCases[] = {
      "4*(((1+sqrt(5))/2)^2*x^2 - y^2)*(((1+sqrt(5))/2)^2*y^2 - z^2)*(((1+sqrt(5))/2)^2*z^2 - x^2) - "
      "(1 + 2*((1+sqrt(5))/2))*(x^2 + y^2 + z^2 - 1)^2",
      2},
+    {"barth_decic",
+     "8*(x^2 - ((1+sqrt(5))/2)^4*y^2)*(y^2 - ((1+sqrt(5))/2)^4*z^2)*(z^2 - ((1+sqrt(5))/2)^4*x^2)*"
+     "(x^4 + y^4 + z^4 - 2*x^2*y^2 - 2*x^2*z^2 - 2*y^2*z^2) + "
+     "(3 + 5*((1+sqrt(5))/2))*(x^2 + y^2 + z^2 - 1)^2*(x^2 + y^2 + z^2 - (2 - ((1+sqrt(5))/2)))^2",
+     2},
     {"chmutov",
      "(128*x^8 - 256*x^6 + 160*x^4 - 32*x^2 + 1) + (128*y^8 - 256*y^6 + 160*y^4 - 32*y^2 + 1) + "
      "(128*z^8 - 256*z^6 + 160*z^4 - 32*z^2 + 1)",
@@ -81,7 +86,7 @@ const Case kCases[] = {
 };
 
 constexpr int kBoxes = 4096;       // per case and widening mode
-constexpr int kPointsPerBox = 8;   // total pairs: 37 cases * 4 modes * 32768 = 4.8M
+constexpr int kPointsPerBox = 8;   // total pairs: 38 cases * 4 modes * 32768 = 5.0M
 static_assert(sizeof(kCases) / sizeof(kCases[0]) * 2 * kBoxes * kPointsPerBox >= 1000000,
               "the suite must check at least 10^6 (box, point) pairs");
 
