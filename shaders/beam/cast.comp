@@ -24,7 +24,8 @@
 //  2: polynomial formulas, every grid: the affine form of F in the beam's
 //     own coordinates (depth, x and y across the beam; af_coord below,
 //     shaders/lib/affine.glsl), whose excess shrinks with the square of the
-//     piece, from one pass over the formula;
+//     piece, from one pass over the formula, intersected with the natural
+//     extension (see piece_may_hold_surface);
 //  1: other formulas, beams up to BeamOptions::mean_value_max_side samples
 //     wide: the natural extension, and where it keeps 0 the mean-value form
 //     (see mean_value_in_beam), whose excess also shrinks with the square of
@@ -34,10 +35,11 @@
 // Without a quadratic form a one-pixel beam's piece can pass 20-30 piece
 // lengths in front of the surface, fattening silhouettes and leaving the
 // depth to a long search. Measured at 512^2 (A/B, frames interleaved)
-// against form 1 on the 4-, 2- and 1-px grids and 0 above: the casts'
-// interval evaluations 45-60% fewer on Barth, Kummer and the torus and
-// the casts 2-2.5x faster, with fewer false hits (Barth 188 -> 3, Kummer
-// 239 -> 33 of 65536 pixels at 256^2) and no pixel missed.
+// against form 1 on the 4-, 2- and 1-px grids and 0 above (the affine
+// form alone): the 2- and 1-px casts' evaluations about half, those casts
+// 2-2.5x faster on Barth and Kummer; with the natural extension, fewer
+// false hits (`bench --suite quick`, 256^2, 1 bpp: Barth 188 -> 4, Kummer
+// 239 -> 33 of 65536 pixels) and no pixel missed.
 // A beam that found a piece pushes its four 2x2 children into the next
 // grid's queue, each to search from the piece's near end (everything nearer
 // was proven empty for the parent, so for the children). A child's surface
