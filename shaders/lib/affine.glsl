@@ -55,8 +55,9 @@ AF af_ray(float o, float d, float m, float h) {
   return AF(c, s, af_up(IV_EPS * (2.0 * (abs(o) + abs(m * d)) + abs(s))));
 }
 #else
-// Coordinate k (0, 1, 2) of a box, [lo, hi] = mid + rad e_k: rad rounded up
-// from the two half-widths (each exact: Sterbenz), so it holds both ends.
+// Coordinate k (0, 1, 2) of a box, [lo, hi] = mid + rad e_k: rad is the
+// larger half-width (each within half an ulp) moved up by an ulp and
+// FLT_MIN, so mid +- rad holds both ends.
 AF af_box(vec2 v, int k) {
   float m = 0.5 * v.x + 0.5 * v.y, rad = upw(max(m - v.x, v.y - m), 1.0, 0.0);
   vec3 s = vec3(0.0);
