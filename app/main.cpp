@@ -34,6 +34,13 @@ int main(int argc, char** argv) {
     return argc < 2 ? 2 : 0;
   }
   std::string cmd = argv[1];
+  // `COMMAND --help`: the usage (render's own lists its knobs).
+  if (cmd != "render")
+    for (int i = 2; i < argc; ++i)
+      if (!std::strcmp(argv[i], "-h") || !std::strcmp(argv[i], "--help")) {
+        std::fputs(kUsage, stdout);
+        return 0;
+      }
   try {
     if (cmd == "render") return app::cmd_render(argc, argv);
     if (cmd == "eval") return app::cmd_eval(argc, argv);

@@ -227,6 +227,33 @@ TEST(BeamDepth, FalsePiecesInFrontOfTheSurfaceDoNotSetTheDepth) {
   test::expect_no_validation();
 }
 
+// Both tight enclosures of a polynomial (--form: its affine form, the
+// default, and the mean-value form other formulas take) against the
+// reference, on Kummer's 16 nodes: no pixel missed, depth and normals as
+// above, and the affine form thinner than the mean-value one: it keeps
+// fewer pieces in front of the surface (here 15 false hits and 193
+// fattened pixels against 132 and 328).
+TEST(BeamForms, AffineAndMeanValueAreBothConservativeAndAccurate) {
+  Scene s = load_scene(std::string(BC_SOURCE_DIR) + "/scenes/kummer.toml");
+  s.image.width = s.image.height = 96;
+  Frame ref = render_reference(s, reference_options_for(s));
+  Metrics m[2];
+  for (int affine = 0; affine < 2; ++affine) {
+    RenderOptions ro = render_options(s);
+    ro.affine = affine == 1;
+    Renderer renderer(test::device(), s, ro);
+    m[affine] = compare(renderer.render(s).frame, ref);
+    EXPECT_EQ(m[affine].missed, 0u) << "affine " << affine;
+    ASSERT_GT(m[affine].full_both, 1000u);
+    EXPECT_LT(m[affine].depth_error_p99, 1e-4) << "affine " << affine;
+    EXPECT_LT(m[affine].normal_error_p99_deg, 1.0) << "affine " << affine;
+  }
+  EXPECT_LT(m[1].false_hits + m[1].fattened, m[0].false_hits + m[0].fattened)
+      << "affine " << m[1].false_hits << " + " << m[1].fattened << ", mean-value " << m[0].false_hits << " + "
+      << m[0].fattened;
+  test::expect_no_validation();
+}
+
 // The work map accounts for every evaluation the counters saw (each beam's
 // spread over its pixels, shading's per pixel), at 1 and 4 beams per pixel,
 // and it is where the surface is: pixels on the torus cost more than those

@@ -601,6 +601,8 @@ TEST_F(CliErrors, UsageErrors) {
   expect_error(run({"render", "--method", "foo", "-o", path("a.png").string(), "--validate"}), 2,
                {"unknown method", "foo"});
   expect_error(run({"render", "--widen", "slow", "-o", path("a.png").string(), "--validate"}), 2, {"--widen"});
+  expect_error(run({"render", "--form", "taylor", "-o", path("a.png").string(), "--validate"}), 2,
+               {"--form", "affine or mean-value"});
   // No command at all: the usage on stderr, exit 2; --help: usage on stdout, exit 0.
   Result none = run({});
   EXPECT_EQ(none.code(), 2) << none.describe();
@@ -608,6 +610,12 @@ TEST_F(CliErrors, UsageErrors) {
   Result help = run({"--help"});
   EXPECT_EQ(help.code(), 0) << help.describe();
   EXPECT_TRUE(contains(help.out, "usage")) << help.describe();
+  // A command's --help: the usage, not "unknown option".
+  for (const char* cmd : {"bench", "compare", "reference", "eval"}) {
+    Result h = run({cmd, "--help"});
+    EXPECT_EQ(h.code(), 0) << cmd << ": " << h.describe();
+    EXPECT_TRUE(contains(h.out, std::string("beamcast ") + cmd)) << cmd << ": " << h.describe();
+  }
 }
 
 TEST_F(CliErrors, NoSuchDevice) {
