@@ -113,8 +113,9 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     return std::move(k.kernel);
   };
   // The casts' enclosure (cast.comp's BC_CAST_FORM): a polynomial's affine
-  // form on every grid, else the mean-value form on the narrow beams'
-  // grids and the natural extension on the others.
+  // form, intersected with the natural extension, on every grid; else the
+  // mean-value form on the narrow beams' grids and the natural extension on
+  // the others.
   affine_ = so.affine && affine_supported(e);
   for (int mv = 0; mv < 2; ++mv)
     for (int last = 0; last < 2; ++last) {
