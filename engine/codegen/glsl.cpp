@@ -2,6 +2,7 @@
 #include "codegen/glsl.h"
 
 #include <algorithm>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -66,96 +67,69 @@ std::string expand_includes(std::string_view text, std::set<std::string>& seen) 
 
 }  // namespace
 
-bool affine_supported(const Expr& e) {
-  for (const Node& n : e.nodes) {
-    if (!e.uses(n.op)) continue;  // unreachable
-    switch (n.op) {
-      case Op::Const:
-      case Op::VarX:
-      case Op::VarY:
-      case Op::VarZ:
-      case Op::Neg:
-      case Op::Add:
-      case Op::Sub:
-      case Op::Mul: break;
-      case Op::PowI:
-        if (n.n < 0) return false;
-        break;
-      case Op::Div:
-      case Op::Pow:
-      case Op::Sqrt:
-      case Op::Exp:
-      case Op::Log:
-      case Op::Sin:
-      case Op::Cos:
-      case Op::Tan:
-      case Op::Atan:
-      case Op::Abs:
-      case Op::Min:
-      case Op::Max: return false;
-    }
+namespace {
+// One node of the affine evaluator: its GLSL expression (one library call),
+// or nothing where the op has no affine rule. A product with a constant
+// scales by the constant's float middle and radius.
+std::optional<std::string> affine_node(const Expr& e, const Node& n) {
+  auto v = [](int i) { return "v" + std::to_string(i); };
+  // A constant node's (middle, radius) as GLSL literals, if it is one.
+  auto konst = [&](int i) -> std::optional<std::string> {
+    const Node& c = e.nodes[i];
+    if (c.op != Op::Const) return std::nullopt;
+    float k = static_cast<float>(0.5 * (c.lo + c.hi));
+    float kr = codegen::float_up(std::max(c.hi - static_cast<double>(k), static_cast<double>(k) - c.lo));
+    return float_lit(k) + ", " + float_lit(kr);
+  };
+  switch (n.op) {
+    case Op::Const: return "af_const(" + *konst(static_cast<int>(&n - e.nodes.data())) + ")";
+    case Op::VarX: return std::string("X");
+    case Op::VarY: return std::string("Y");
+    case Op::VarZ: return std::string("Z");
+    case Op::Neg: return "af_neg(" + v(n.a) + ")";
+    case Op::Add: return "af_add(" + v(n.a) + ", " + v(n.b) + ")";
+    case Op::Sub: return "af_sub(" + v(n.a) + ", " + v(n.b) + ")";
+    case Op::Mul:
+      if (auto k = konst(n.a)) return "af_scale(" + v(n.b) + ", " + *k + ")";
+      if (auto k = konst(n.b)) return "af_scale(" + v(n.a) + ", " + *k + ")";
+      if (n.a == n.b) return "af_sq(" + v(n.a) + ")";
+      return "af_mul(" + v(n.a) + ", " + v(n.b) + ")";
+    case Op::PowI:
+      if (n.n < 0) return std::nullopt;
+      if (n.n == 2) return "af_sq(" + v(n.a) + ")";
+      return "af_powi(" + v(n.a) + ", " + std::to_string(n.n) + ")";
+    case Op::Div:
+    case Op::Pow:
+    case Op::Sqrt:
+    case Op::Exp:
+    case Op::Log:
+    case Op::Sin:
+    case Op::Cos:
+    case Op::Tan:
+    case Op::Atan:
+    case Op::Abs:
+    case Op::Min:
+    case Op::Max: return std::nullopt;
   }
-  return true;
+  return std::nullopt;
 }
 
-namespace {
-// The affine evaluator: one library call per node; a product with a
-// constant scales by its float middle and radius.
 std::string generate_affine_evaluator(const Expr& e) {
   if (!affine_supported(e)) throw Error(ErrorKind::Internal, "the affine evaluator does not take: " + e.formula);
   std::ostringstream os;
   os << "// Generated from: " << e.formula << "\n" << "AF bc_f_affine(AF X, AF Y, AF Z) {\n";
-  auto konst = [&](int i, float& k, float& kr) {
-    const Node& n = e.nodes[i];
-    if (n.op != Op::Const) return false;
-    k = static_cast<float>(0.5 * (n.lo + n.hi));
-    kr = codegen::float_up(std::max(n.hi - static_cast<double>(k), static_cast<double>(k) - n.lo));
-    return true;
-  };
-  for (size_t i = 0; i < e.nodes.size(); ++i) {
-    const Node& n = e.nodes[i];
-    os << "  AF v" << i << " = ";
-    float k = 0, kr = 0;
-    switch (n.op) {
-      case Op::Const:
-        konst(static_cast<int>(i), k, kr);
-        os << "af_const(" << float_lit(k) << ", " << float_lit(kr) << ")";
-        break;
-      case Op::VarX: os << "X"; break;
-      case Op::VarY: os << "Y"; break;
-      case Op::VarZ: os << "Z"; break;
-      case Op::Neg: os << "af_neg(v" << n.a << ")"; break;
-      case Op::Add: os << "af_add(v" << n.a << ", v" << n.b << ")"; break;
-      case Op::Sub: os << "af_sub(v" << n.a << ", v" << n.b << ")"; break;
-      case Op::Mul:
-        if (konst(n.a, k, kr)) os << "af_scale(v" << n.b << ", " << float_lit(k) << ", " << float_lit(kr) << ")";
-        else if (konst(n.b, k, kr)) os << "af_scale(v" << n.a << ", " << float_lit(k) << ", " << float_lit(kr) << ")";
-        else if (n.a == n.b) os << "af_sq(v" << n.a << ")";
-        else os << "af_mul(v" << n.a << ", v" << n.b << ")";
-        break;
-      case Op::PowI:
-        if (n.n == 2) os << "af_sq(v" << n.a << ")";
-        else os << "af_powi(v" << n.a << ", " << n.n << ")";
-        break;
-      case Op::Div:
-      case Op::Pow:
-      case Op::Sqrt:
-      case Op::Exp:
-      case Op::Log:
-      case Op::Sin:
-      case Op::Cos:
-      case Op::Tan:
-      case Op::Atan:
-      case Op::Abs:
-      case Op::Min:
-      case Op::Max: os << "AF(0.0, AF_S(0.0), IV_INF)"; break;  // unreachable (affine_supported)
-    }
-    os << ";\n";
-  }
+  for (size_t i = 0; i < e.nodes.size(); ++i)  // (a node without a rule is unreachable: affine_supported)
+    os << "  AF v" << i << " = " << affine_node(e, e.nodes[i]).value_or("AF(0.0, AF_S(0.0), IV_INF)") << ";\n";
   os << "  return v" << e.root << ";\n}\n";
   return os.str();
 }
 }  // namespace
+
+bool affine_supported(const Expr& e) {
+  for (const Node& n : e.nodes)
+    if (e.uses(n.op) && !affine_node(e, n)) return false;  // (ops only unreachable nodes use do not count)
+  return true;
+}
 
 std::string generate_evaluator(const Expr& e, Evaluator w) {
   if (w == Evaluator::Affine) return generate_affine_evaluator(e);
