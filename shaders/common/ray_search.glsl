@@ -30,17 +30,18 @@
 const float kCandidateWindow = 64.0;
 
 vec2 f_on_segment(vec3 o, vec3 d, vec2 t) {
+  g_interval_evals++;
+#if BC_RAY_MEAN_VALUE && BC_RAY_AFFINE
+  // A polynomial's affine form in the ray's depth (shaders/lib/affine.glsl):
+  // its linear part is dG/dt at the middle, its excess shrinks with the
+  // square of the segment as the mean-value form's does, from one pass over
+  // the formula.
+  return af_segment_range(o, d, t);
+#else
   vec2 X = i_add(vec2(o.x), i_mul_s(t, d.x));
   vec2 Y = i_add(vec2(o.y), i_mul_s(t, d.y));
   vec2 Z = i_add(vec2(o.z), i_mul_s(t, d.z));
-  g_interval_evals++;
-#if BC_RAY_MEAN_VALUE && BC_RAY_AFFINE
-  // A polynomial's affine form in t = m + h e0 (shaders/lib/affine.glsl):
-  // its linear part is dG/dt at m, its excess shrinks with the square of the
-  // segment as the mean-value form's does, from one pass over the formula.
-  float m = 0.5 * (t.x + t.y), h = upw(max(m - t.x, t.y - m), 1.0, 0.0);
-  return af_range(bc_f_affine(af_ray(o.x, d.x, m, h), af_ray(o.y, d.y, m, h), af_ray(o.z, d.z, m, h)));
-#elif BC_RAY_MEAN_VALUE
+#if BC_RAY_MEAN_VALUE
   // The natural extension is the interval gradient's value part (a separate
   // natural evaluation first saves nothing on lavapipe, which runs both
   // sides of a branch: see cast.comp). Confirm with the mean-value form
@@ -72,6 +73,7 @@ vec2 f_on_segment(vec3 o, vec3 d, vec2 t) {
   return vec2(max(f.x, mvf.x), min(f.y, mvf.y));
 #else
   return bc_f_interval(X, Y, Z);
+#endif
 #endif
 }
 

@@ -49,9 +49,7 @@ void main() {
   outputs[i] = vec4(af_range(v), 0.0, 0.0);
 #elif BC_EVAL_MODE == 8
   vec4 o = inputs[2 * i], d = inputs[2 * i + 1];
-  float m = 0.5 * (o.w + d.w), h = upw(max(m - o.w, d.w - m), 1.0, 0.0);
-  AF v = bc_f_affine(af_ray(o.x, d.x, m, h), af_ray(o.y, d.y, m, h), af_ray(o.z, d.z, m, h));
-  outputs[i] = vec4(af_range(v), 0.0, 0.0);
+  outputs[i] = vec4(af_segment_range(o.xyz, d.xyz, vec2(o.w, d.w)), 0.0, 0.0);
 #else
   vec4 lo = inputs[2 * i], hi = inputs[2 * i + 1];
   vec2 acc = IV_EMPTY;

@@ -54,6 +54,13 @@ AF af_ray(float o, float d, float m, float h) {
   float c = o + m * d, s = h * d;
   return AF(c, s, af_up(IV_EPS * (2.0 * (abs(o) + abs(m * d)) + abs(s))));
 }
+AF bc_f_affine(AF X, AF Y, AF Z);  // generated after the library (engine/codegen/glsl.cpp)
+// F's range along the ray o + t d, t in T: its form in t = m + h e0, h
+// rounded up from the larger half-width so that m +- h holds T.
+vec2 af_segment_range(vec3 o, vec3 d, vec2 T) {
+  float m = 0.5 * (T.x + T.y), h = upw(max(m - T.x, T.y - m), 1.0, 0.0);
+  return af_range(bc_f_affine(af_ray(o.x, d.x, m, h), af_ray(o.y, d.y, m, h), af_ray(o.z, d.z, m, h)));
+}
 #else
 // Coordinate k (0, 1, 2) of a box, [lo, hi] = mid + rad e_k: rad is the
 // larger half-width (each within half an ulp) moved up by an ulp and
