@@ -81,6 +81,12 @@ std::vector<glm::vec4> box_inputs(const std::vector<Box>& boxes) {
   }
   return in;
 }
+// The (lo, hi) in each output's first two components.
+std::vector<glm::vec2> ranges_of(const std::vector<glm::vec4>& out) {
+  std::vector<glm::vec2> r(out.size());
+  for (size_t i = 0; i < out.size(); ++i) r[i] = {out[i].x, out[i].y};
+  return r;
+}
 }  // namespace
 
 std::vector<std::array<glm::vec2, 4>> DeviceEvaluator::interval_gradients(const std::vector<Box>& boxes) {
@@ -104,9 +110,7 @@ std::vector<glm::vec2> DeviceEvaluator::segment_ranges(const std::vector<Segment
     in.emplace_back(s.d, s.t1);
   }
   run(in, static_cast<uint32_t>(segs.size()), out);
-  std::vector<glm::vec2> r(out.size());
-  for (size_t i = 0; i < out.size(); ++i) r[i] = {out[i].x, out[i].y};
-  return r;
+  return ranges_of(out);
 }
 
 std::vector<glm::vec2> DeviceEvaluator::intervals(const std::vector<Box>& boxes) {
@@ -115,9 +119,7 @@ std::vector<glm::vec2> DeviceEvaluator::intervals(const std::vector<Box>& boxes)
     throw Error(ErrorKind::Internal, "not an interval evaluator");
   std::vector<glm::vec4> out;
   run(box_inputs(boxes), static_cast<uint32_t>(boxes.size()), out);
-  std::vector<glm::vec2> r(out.size());
-  for (size_t i = 0; i < out.size(); ++i) r[i] = {out[i].x, out[i].y};
-  return r;
+  return ranges_of(out);
 }
 
 std::vector<float> DeviceEvaluator::points(const std::vector<glm::vec3>& pts) {
@@ -135,9 +137,7 @@ std::vector<glm::vec2> DeviceEvaluator::point_bounds(const std::vector<glm::vec3
   std::vector<glm::vec4> in(pts.size()), out;
   for (size_t i = 0; i < pts.size(); ++i) in[i] = glm::vec4(pts[i], 0.0f);
   run(in, static_cast<uint32_t>(pts.size()), out);
-  std::vector<glm::vec2> r(out.size());
-  for (size_t i = 0; i < out.size(); ++i) r[i] = {out[i].x, out[i].y};
-  return r;
+  return ranges_of(out);
 }
 
 std::vector<glm::vec4> DeviceEvaluator::gradients(const std::vector<glm::vec3>& pts) {
