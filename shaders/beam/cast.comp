@@ -250,7 +250,7 @@ vec2 mean_value_in_beam(vec2 W, BeamRays br, BeamCentre c, IG g, vec2 X0, vec2 Y
   float dw = mag_of_dot(prod_i(g.x, br.bx), prod_i(g.y, br.by), prod_i(g.z, br.bz));
   float mw = 0.5 * (W.x + W.y);
   // W >= 0 (see piece_may_hold_surface); W.y - mw is exact (Sterbenz).
-  float hw = upw(max(mw - W.x, W.y - mw), 1.0, 0.0), sw = fp.eye.w == 0.0 ? W.y : 1.0;
+  float hw = iv_radius(W, mw), sw = fp.eye.w == 0.0 ? W.y : 1.0;
   // 4 roundings at most on the longest chain (sw * hx, * gr, two sums), each
   // within half an ulp: 16 ulps more, and FLT_MIN per op where products
   // of tiny values flush to 0, bound the rest.
@@ -303,7 +303,7 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
   // 2-3% slower, Kummer and the torus level. (Counted as an interval and
   // a mean-value evaluation, as form 1's two are.)
   g_mean_value_evals++;
-  float mw = 0.5 * (W.x + W.y), hw = upw(max(mw - W.x, W.y - mw), 1.0, 0.0);
+  float mw = 0.5 * (W.x + W.y), hw = iv_radius(W, mw);
   vec3 e = g_eye, f = g_forward, l0 = g_lat0, l1 = g_lat1;
   vec2 range = af_range(bc_f_affine(af_coord(e.x, f.x, l0.x, l1.x, c, mw, hw), af_coord(e.y, f.y, l0.y, l1.y, c, mw, hw),
                                     af_coord(e.z, f.z, l0.z, l1.z, c, mw, hw)));

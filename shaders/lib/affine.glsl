@@ -58,7 +58,7 @@ AF bc_f_affine(AF X, AF Y, AF Z);  // generated after the library (engine/codege
 // F's range along the ray o + t d, t in T: its form in t = m + h e0, h
 // rounded up from the larger half-width so that m +- h holds T.
 vec2 af_segment_range(vec3 o, vec3 d, vec2 T) {
-  float m = 0.5 * (T.x + T.y), h = upw(max(m - T.x, T.y - m), 1.0, 0.0);
+  float m = 0.5 * (T.x + T.y), h = iv_radius(T, m);
   return af_range(bc_f_affine(af_ray(o.x, d.x, m, h), af_ray(o.y, d.y, m, h), af_ray(o.z, d.z, m, h)));
 }
 #else
@@ -66,7 +66,7 @@ vec2 af_segment_range(vec3 o, vec3 d, vec2 T) {
 // larger half-width (each within half an ulp) moved up by an ulp and
 // FLT_MIN, so mid +- rad holds both ends.
 AF af_box(vec2 v, int k) {
-  float m = 0.5 * v.x + 0.5 * v.y, rad = upw(max(m - v.x, v.y - m), 1.0, 0.0);
+  float m = 0.5 * v.x + 0.5 * v.y, rad = iv_radius(v, m);
   vec3 s = vec3(0.0);
   s[k] = rad;
   return AF(m, s, 0.0);

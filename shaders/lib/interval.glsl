@@ -62,6 +62,11 @@ float upw(float v, float ulps, float abs_err) {
   float r = v + (abs(v) * (ulps * IV_EPS) + (abs_err + IV_MINN));
   return v == -IV_INF ? -IV_MAXF : r;
 }
+// The half-width of v about m (its middle, in float): the larger of the two
+// differences (each within half an ulp) moved up by an ulp and FLT_MIN, so
+// [m - r, m + r] holds v. (The forms' symmetric offsets: cast.comp,
+// affine.glsl.)
+float iv_radius(vec2 v, float m) { return upw(max(m - v.x, v.y - m), 1.0, 0.0); }
 
 #if BC_WIDEN_EXACT
 // The next float below / above v; within FLT_MIN of 0 step to -/+FLT_MIN.
