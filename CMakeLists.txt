@@ -56,7 +56,7 @@ target_link_libraries(beamcast_engine PUBLIC
 target_compile_definitions(beamcast_engine PUBLIC GLM_FORCE_RADIANS)
 # The CPU reference switches the rounding mode (fesetround): the compiler must
 # not constant-fold or reorder floating point across those switches.
-set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/cpu/interval.cpp
+set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/interval/interval.cpp
   PROPERTIES COMPILE_OPTIONS "-frounding-math;-fno-fast-math")
 
 # --- the command line -----------------------------------------------------------

@@ -17,7 +17,7 @@
 #include "app/args.h"
 #include "app/bench_common.h"
 #include "app/commands.h"
-#include "render/device_eval.h"
+#include "eval/device_eval.h"
 #include "render/gpu_types.h"
 
 namespace beamcast::app {

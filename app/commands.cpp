@@ -9,8 +9,8 @@
 #include <sstream>
 
 #include "app/args.h"
-#include "cpu/interval.h"
-#include "render/device_eval.h"
+#include "interval/interval.h"
+#include "eval/device_eval.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
 #include "util/error.h"

@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <functional>
 
-#include "cpu/interval.h"
-#include "render/camera.h"
+#include "interval/interval.h"
+#include "scene/camera.h"
 #include "render/renderer.h"
 
 namespace beamcast::test {

@@ -11,9 +11,9 @@
 #include <cstdio>
 #include <random>
 
-#include "cpu/interval.h"
+#include "interval/interval.h"
 #include "device_fixture.h"
-#include "render/device_eval.h"
+#include "eval/device_eval.h"
 
 namespace beamcast {
 namespace {

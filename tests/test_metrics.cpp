@@ -18,7 +18,7 @@
 #include "cpu/reference.h"
 #include "device_fixture.h"
 #include "metrics/metrics.h"
-#include "render/camera.h"
+#include "scene/camera.h"
 #include "render/renderer.h"
 #include "util/error.h"
 

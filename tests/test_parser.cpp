@@ -1,5 +1,5 @@
 // The formula parser (DESIGN.md §2 "Formula syntax") and the CPU reference
-// interval arithmetic it folds constants with (engine/cpu/interval.h):
+// interval arithmetic it folds constants with (engine/interval/interval.h):
 //  - Parser*: every kind of malformed formula is rejected with the exact
 //    reason and column, and the caret of what() sits under that column;
 //    precedence and associativity, checked by evaluating at a point.
@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "cpu/interval.h"
+#include "interval/interval.h"
 #include "expr/expr.h"
 #include "expr/ops.h"
 #include "util/error.h"

@@ -8,7 +8,7 @@
 // (d(1 - z - sqrt(2) x)/dx = -sqrt(2)). So the generator tracks, for every
 // quantity (a node's value or one gradient component), either a constant it
 // knows (a double interval, computed now with outward rounding by
-// cpu/interval.h; [0, 0] for a structural zero) or the GLSL variable that
+// interval/interval.h; [0, 0] for a structural zero) or the GLSL variable that
 // holds it, and then:
 //  1. folds ops whose operands are all known, here in double;
 //  2. drops the chain rule's terms that hold a zero (0 times anything a
@@ -39,7 +39,7 @@
 #include <vector>
 #include <sstream>
 
-#include "cpu/interval.h"
+#include "interval/interval.h"
 
 namespace beamcast::codegen {
 

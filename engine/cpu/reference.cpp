@@ -50,7 +50,7 @@
 #include <thread>
 #include <vector>
 
-#include "cpu/interval.h"
+#include "interval/interval.h"
 
 namespace beamcast {
 

@@ -1,6 +1,6 @@
 // The CPU reference renderer (DESIGN.md §4): double precision with directed
 // rounding. Per sample ray, the first root by interval bisection to a tight
-// tolerance (engine/cpu/interval.h), then sign-change refinement; per pixel,
+// tolerance (engine/interval/interval.h), then sign-change refinement; per pixel,
 // n x n stratified rays (8 x 8 by default) for coverage. The independent
 // answer the tests and the benchmark measure every method against.
 //
@@ -19,7 +19,7 @@
 
 #include "expr/expr.h"
 #include "image/image_io.h"
-#include "render/camera.h"
+#include "scene/camera.h"
 #include "scene/scene.h"
 #include "util/error.h"
 

@@ -14,7 +14,7 @@
 #include <sstream>
 #include <tuple>
 
-#include "cpu/interval.h"
+#include "interval/interval.h"
 #include "expr/expr.h"
 #include "util/error.h"
 

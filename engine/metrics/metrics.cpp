@@ -9,7 +9,7 @@
 
 #include <glm/glm.hpp>
 
-#include "render/camera.h"
+#include "scene/camera.h"
 #include "util/error.h"
 
 namespace beamcast {

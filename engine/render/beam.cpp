@@ -53,7 +53,7 @@
 #include <chrono>
 #include <thread>
 
-#include "render/pass_kernel.h"
+#include "pass/pass_kernel.h"
 #include "render/gpu_types.h"
 
 namespace beamcast {
@@ -62,17 +62,9 @@ namespace {
 constexpr VkDescriptorType kU = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, kS = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 }  // namespace
 
-namespace {
-void check(const BeamOptions& bo) {
-  if (bo.tile == 0 || (bo.tile & (bo.tile - 1)) != 0 || bo.tile > 1024)
-    throw Error(ErrorKind::Usage, "beam tile size must be a power of two from 1 to 1024, got " + std::to_string(bo.tile));
-  if (!(bo.precision > 0.0f) || !(bo.window >= 0.0f) || !(bo.coarse_precision > 0.0f))
-    throw Error(ErrorKind::Usage, "beam precision and coarse precision must be > 0 and window >= 0");
-}
-}  // namespace
 
 void BeamScheduler::set_options(const BeamOptions& bo) {
-  check(bo);
+  validate(bo);
   opts_ = bo;
   if (bo.cast_groups >= 0) {
     cast_groups_ = static_cast<uint32_t>(bo.cast_groups);

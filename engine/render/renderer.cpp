@@ -1,5 +1,5 @@
 // The renderer: fills the frame parameters from the camera
-// (render/camera.h), records the method's passes (the per-pixel ray pass, or
+// (scene/camera.h), records the method's passes (the per-pixel ray pass, or
 // the beam caster's grids, render/beam.cpp), and reads the pixels and
 // counters back into a Frame and RenderStats.
 #include "render/renderer.h"
@@ -10,8 +10,8 @@
 #include <cstring>
 #include <sstream>
 
-#include "render/pass_kernel.h"
-#include "render/camera.h"
+#include "pass/pass_kernel.h"
+#include "scene/camera.h"
 #include "render/gpu_types.h"
 
 namespace beamcast {

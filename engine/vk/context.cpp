@@ -8,7 +8,7 @@
 #include <fstream>
 #include <iostream>
 
-#include "codegen/compiler.h"
+#include "util/cache.h"
 
 namespace beamcast::vk {
 

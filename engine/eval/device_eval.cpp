@@ -1,9 +1,9 @@
-#include "render/device_eval.h"
+#include "eval/device_eval.h"
 
 #include <chrono>
 #include <cstring>
 
-#include "render/pass_kernel.h"
+#include "pass/pass_kernel.h"
 #include "render/gpu_types.h"
 
 namespace beamcast {

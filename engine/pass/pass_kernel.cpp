@@ -1,4 +1,4 @@
-#include "render/pass_kernel.h"
+#include "pass/pass_kernel.h"
 
 #include "codegen/compiler.h"
 

@@ -1,6 +1,6 @@
 // CPU reference interval arithmetic (double, directed rounding with
 // fesetround; see rnd() for why -frounding-math alone is not enough).
-#include "cpu/interval.h"
+#include "interval/interval.h"
 
 #include <cfenv>
 #include <cmath>
