@@ -20,8 +20,10 @@ run: build
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j 1
 
-# The benchmark (not for newcomers: minutes of CPU): the quick suite's
-# tables and charts into bench/results/ and docs/results.md; the stress suite's report.
+# The benchmark (not for newcomers: minutes of CPU). results: the quick
+# suite's JSON, CSV, charts and report into bench/results/ (not tracked), and
+# its page docs/results.md with the charts it shows in docs/charts/.
+# stress: where each method fails, bench/results/stress_report.md.
 results: build
 	./$(BUILD)/beamcast bench --suite quick --results-md docs/results.md
 

@@ -6,7 +6,7 @@
 Reads one suite's JSON (app/bench_accuracy.cpp writes it) and draws, into
 DIR (default: the JSON's folder), PNG and SVG:
   <suite>_pareto_<scene>   per surface: device time against each error metric
-                           of DESIGN.md §4, one point per (method, setting),
+                           of docs/spec.md §4, one point per (method, setting),
                            the Pareto front (no point both faster and more
                            accurate) drawn as a step line
   <suite>_fps              frames per second, the slides' table: resolution x
@@ -14,13 +14,17 @@ DIR (default: the JSON's folder), PNG and SVG:
   <suite>_evals            evaluations per pixel per method and surface
   <suite>_work_<scene>     the beam caster's per-pixel work heat map
 and <suite>_report.md (tables in words, the charts linked). With
---results-md, also writes that page (docs/results.md) with paths relative to
-it. The stress suite's report says per method which cases it fails and why.
+--results-md, also writes that page (docs/results.md): the charts named in
+DOCS_CHARTS are copied as PNG into charts/ beside it and shown there, the
+others are named with the folder they are drawn into (bench/results/ is not
+tracked; `make results` draws them). The stress suite's report says per
+method which cases it fails and why.
 """
 import argparse
 import json
 import math
 import os
+import shutil
 import sys
 
 import matplotlib
@@ -29,6 +33,11 @@ matplotlib.use("Agg")  # files only, no display
 matplotlib.rcParams["svg.fonttype"] = "none"  # text stays text: SVGs a third the size
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+# The charts docs/results.md shows (after the suite's name): one chart of each
+# kind, on the surfaces where the methods differ most. The page stays small
+# enough to track; every chart is in the results folder.
+DOCS_CHARTS = ["pareto_kummer", "pareto_barth", "pareto_torus", "fps", "evals", "work_barth"]
 
 METHOD_COLOURS = {"beam": "#d95f02", "ray": "#1b9e77", "sample": "#7570b3"}
 # The error axes of the Pareto charts: (key in "metrics", axis label, scale).
@@ -271,13 +280,16 @@ def rel(path, start):
     return os.path.relpath(path, start)
 
 
-def report(data, charts, md_dir):
-    """The Markdown page: machine, tables, charts (paths relative to md_dir)."""
+def report(data, charts, md_dir, listed_in=None):
+    """The Markdown page: machine, tables, charts (paths relative to md_dir).
+
+    listed_in: a folder whose charts are named, not shown (charts whose path
+    lies inside md_dir are shown either way)."""
     rows = data["results"]
     suite = data["suite"]
     L = ["# beamcast bench: %s suite" % suite, ""]
     L.append("Machine: **%s** (%s), %s; commit `%s`%s, %s. Median device time of %s frames after one warm-up "
-             "frame; errors against the CPU reference (8x8 rays per pixel), DESIGN.md §4." %
+             "frame; errors against the CPU reference (8x8 rays per pixel), docs/spec.md §4." %
              (data.get("device", "?"), data.get("driver", "?"), data.get("cpu", "?"), data.get("commit", "?"),
               " (working tree modified)" if data.get("tree_dirty") else "", data.get("date", "?"),
               data.get("frames", "?")))
@@ -380,15 +392,39 @@ def report(data, charts, md_dir):
             if any(r["method"] == meth for r in rows):
                 L.append("- **%s** fails: %s" % (meth, ", ".join(failed) if failed else "none"))
         L.append("")
+    shown = [(t, p) for t, p in charts if listed_in is None or not rel(p, md_dir).startswith("..")]
+    named = [(t, p) for t, p in charts if (t, p) not in shown]
     if charts:
         L.append("## Charts")
         L.append("")
-        for title, path in charts:
+        for title, path in shown:
             L.append("### %s" % title)
             L.append("")
             L.append("![%s](%s)" % (title, rel(path, md_dir)))
             L.append("")
+    if named:
+        L.append("The other charts (PNG and SVG), drawn into `%s` by `make results` (not tracked):" % listed_in)
+        L.append("")
+        for title, path in named:
+            L.append("- %s: `%s`" % (title, os.path.basename(path)))
+        L.append("")
     return "\n".join(L) + "\n"
+
+
+def docs_copies(charts, suite, md_dir):
+    """Copies the DOCS_CHARTS of `charts` as PNG into md_dir/charts; returns
+    `charts` with those entries pointing at the copies."""
+    keep = {"%s_%s" % (suite, name) for name in DOCS_CHARTS}
+    out = []
+    for title, path in charts:
+        stem = os.path.splitext(os.path.basename(path))[0]
+        if stem in keep:
+            dst = os.path.join(md_dir, "charts", stem + ".png")
+            os.makedirs(os.path.dirname(dst), exist_ok=True)
+            shutil.copyfile(path, dst)
+            path = dst
+        out.append((title, path))
+    return out
 
 
 def main():
@@ -423,9 +459,10 @@ def main():
     if a.results_md:
         d = os.path.dirname(os.path.abspath(a.results_md))
         os.makedirs(d, exist_ok=True)
+        listed_in = os.path.relpath(out).replace(os.sep, "/") + "/"
         with open(a.results_md, "w") as f:
-            f.write(report(data, charts, d))
-        print("wrote %s" % a.results_md)
+            f.write(report(data, docs_copies(charts, suite, d), d, listed_in))
+        print("wrote %s and its charts in %s" % (a.results_md, os.path.join(d, "charts")))
     return 0
 
 
