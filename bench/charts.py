@@ -294,7 +294,8 @@ def report(data, charts, md_dir, listed_in=None):
               " (working tree modified)" if data.get("tree_dirty") else "", data.get("date", "?"),
               data.get("frames", "?")))
     L.append("")
-    L.append("Regenerate: `%s`." % data.get("command", "build/beamcast bench --suite " + suite))
+    L.append("Regenerate: `%s`%s." % (data.get("command", "build/beamcast bench --suite " + suite),
+                                       " (`make results` runs the quick suite so)" if listed_in else ""))
     L.append("")
     # Headline: default settings per method.
     t = fps_table(rows)
