@@ -404,7 +404,7 @@ def report(data, charts, md_dir, listed_in=None):
             L.append("![%s](%s)" % (title, rel(path, md_dir)))
             L.append("")
     if named:
-        L.append("The other charts (PNG and SVG), drawn into `%s` by `make results` (not tracked):" % listed_in)
+        L.append("The other charts (PNG and SVG), drawn into `%s` by the command above (not tracked):" % listed_in)
         L.append("")
         for title, path in named:
             L.append("- %s: `%s`" % (title, os.path.basename(path)))
@@ -460,7 +460,8 @@ def main():
     if a.results_md:
         d = os.path.dirname(os.path.abspath(a.results_md))
         os.makedirs(d, exist_ok=True)
-        listed_in = os.path.relpath(out).replace(os.sep, "/") + "/"
+        listed_in = os.path.relpath(out)
+        listed_in = (os.path.abspath(out) if listed_in.startswith("..") else listed_in).replace(os.sep, "/") + "/"
         with open(a.results_md, "w") as f:
             f.write(report(data, docs_copies(charts, suite, d), d, listed_in))
         print("wrote %s and its charts in %s" % (a.results_md, os.path.join(d, "charts")))
