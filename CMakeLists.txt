@@ -13,7 +13,8 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 # Warnings on; a switch over the op enum that misses a case is an error, so
-# adding an op to engine/expr/ops.def without handling it everywhere fails the build.
+# adding a row to the ops table (engine/expr/ops.h) without handling it everywhere
+# fails the build.
 # -Wno-missing-field-initializers: Vulkan structs are written `VkFooInfo ci{VK_STRUCTURE_TYPE_FOO}`,
 # which zero-initialises the other members on purpose.
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Werror=switch -Werror=return-type
