@@ -79,7 +79,8 @@ if(BEAMCAST_VIEWER)
     viewer/surface_editor.cpp viewer/orbit_camera.cpp viewer/render_worker.cpp)
   target_link_libraries(beamcast_viewer_core PUBLIC beamcast_engine)
   add_executable(beamcast-view
-    viewer/main.cpp viewer/viewer.cpp viewer/panel.cpp viewer/presenter.cpp viewer/window.cpp)
+    viewer/main.cpp viewer/viewer.cpp viewer/viewer_bench.cpp viewer/panel.cpp viewer/presenter.cpp
+    viewer/window.cpp)
   target_include_directories(beamcast-view PRIVATE ${IMGUI_INCLUDEDIR}/backends)
   target_link_libraries(beamcast-view PRIVATE beamcast_viewer_core glfw PkgConfig::IMGUI)
 endif()

@@ -72,7 +72,9 @@ class Viewer {
   void take_output();
   void update_job();
   void maybe_screenshot(bool full_quality_frame);
-  void bench_step();
+  // the benchmark mode (viewer_bench.cpp)
+  void bench_record(const RenderOutput& out);  // a render it measures
+  void bench_step();                           // once per UI frame
   // changes of what is rendered
   void view_changed(bool motion);
   bool load_scene_file(const std::string& path, bool reload);
@@ -143,7 +145,7 @@ class Viewer {
 
   // Redraws: the window is drawn only when something on it changed (a new
   // image, input, the worker's status), for this many more frames; on a
-  // software device a frame of the UI costs ~10 ms of CPU the renderer needs.
+  // software device every UI frame takes CPU time the renderer needs.
   int redraw_ = 2;
   std::string last_status_;  // the worker's status as last drawn
   // frame timing (UI), screenshots, benchmark
