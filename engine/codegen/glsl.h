@@ -1,4 +1,5 @@
-// Code generation: Expr → GLSL. Emits the three evaluators of a formula
+// Code generation: Expr -> GLSL. Emits the evaluators of a formula that a
+// pass asks for (enum Evaluator below, one each):
 //   vec2  bc_f_interval(vec2 X, vec2 Y, vec2 Z)   enclosure over a box
 //   float bc_f_point(vec3 p)                      value at a point
 //   vec4  bc_f_gradient(vec3 p)                   (value, dF/dx, dF/dy, dF/dz)
@@ -6,10 +7,12 @@
 //                                                 (for the mean-value form, shaders/common/mvf.glsl)
 //   vec2  bc_f_point_bound(vec3 p)                enclosure of F at a float point: for a
 //                                                 polynomial the point's value in float and its
-//                                                 a priori rounding error (a quarter of an interval
-//                                                 evaluation's work), else bc_f_interval on [p, p];
-//                                                 the mean-value form's centre value. Needs Interval
-//                                                 listed before it.
+//                                                 a priori rounding error (far cheaper than an
+//                                                 interval evaluation), else bc_f_interval on
+//                                                 [p, p]; the mean-value form's centre value.
+//                                                 Needs Interval listed before it.
+//   AF    bc_f_affine(AF X, AF Y, AF Z)           the affine form of F (shaders/lib/affine.glsl),
+//                                                 for the formulas affine_supported() takes
 // and assembles a compute shader from fragments: the version and defines, the
 // shared header (shaders/common/types.h), the op library sections the formula
 // uses (shaders/lib/*.glsl), the generated evaluators, and the pass's main.
