@@ -2,7 +2,7 @@
 // (The speed-against-accuracy suites quick, gallery, full, stress and tiny are in
 // app/bench_accuracy.cpp.)
 //   --suite methods (default): beam against ray at 512^2, 1 beam per pixel, on
-//     torus, Kummer, Barth sextic, tangle cube and blobs (DESIGN.md §5).
+//     torus, Kummer, Barth sextic, tangle cube and blobs (docs/spec.md §5).
 //   --suite tiles: the beam caster's first-grid tile size, 8 to 64 pixels.
 // Per configuration: median device time over --frames frames after one
 // warm-up frame (the first frame also pays lavapipe's lazy shader compile),
@@ -45,9 +45,9 @@ double median(std::vector<double> v) {
 
 // Every configuration of one scene, frames interleaved (round i renders
 // frame i of each configuration in turn), so that the machine's slow and
-// fast spells fall on all of them alike: on a shared machine the same frame
-// varies by 2x over a minute, and measured one after the other two methods'
-// ratio varied as much.
+// fast spells fall on all of them alike: on a shared machine the same
+// frame's time drifts from minute to minute, so configurations measured one
+// after the other would compare different spells, not methods.
 std::vector<Row> measure(const vk::Context& ctx, const Scene& s, const std::string& name,
                          const std::vector<Config>& configs, int frames) {
   std::vector<std::unique_ptr<Renderer>> renderers;

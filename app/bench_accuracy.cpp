@@ -5,7 +5,7 @@
 // for every method x quality setting, one Renderer per (surface, method)
 // (the settings are uniforms, set_options, so no recompiles), a warm-up frame,
 // --frames timed frames (median device time and wall time), the accuracy
-// metrics of DESIGN.md §4 against the reference (engine/metrics/metrics.h,
+// metrics of docs/spec.md §4 against the reference (engine/metrics/metrics.h,
 // the same function the tests use), and a second frame with the camera
 // turned by 0.01 degrees for temporal stability. The beam caster's default
 // setting also records its per-pixel work map (a PFM under raw/).
@@ -100,14 +100,14 @@ Suite make_suite(const std::string& name, const std::string& dir) {
     for (auto& n : names) s.scenes.push_back(dir + "/" + n + ".toml");
   };
   if (name == "quick") {
-    // Under ~5 minutes here once the references are cached: the five
-    // surfaces of the beam-vs-ray benchmark at 256^2, both anti-aliasing modes.
+    // Short once the references are cached: the five surfaces of the
+    // beam-vs-ray benchmark at 256^2, both anti-aliasing modes.
     gallery({"torus", "kummer", "barth", "tangle", "blobs"});
     s.sizes = {256};
     s.bpps = {1, 4};
     s.settings = {beam(1, true), beam(4, false), ray(16, true), ray(10, false), sample(64, false), sample(256, true)};
   } else if (name == "gallery") {
-    // Every surface of DESIGN.md §5 at 128^2, 1 beam per pixel, the quick
+    // Every surface of docs/spec.md §5 at 128^2, 1 beam per pixel, the quick
     // suite's settings: all three methods on every standard surface in
     // minutes (the full suite's 1024^2 references take hours here).
     gallery({"torus", "sphere", "tangle", "mitchell", "kummer", "clebsch", "barth", "chmutov", "heart", "steiner",
@@ -127,8 +127,8 @@ Suite make_suite(const std::string& name, const std::string& dir) {
                   sample(32, false), sample(128, false), sample(256, true), sample(1024, false), sample(4096, false)};
   } else if (name == "stress") {
     // Where methods fail: every scene of scenes/stress, at the size they are
-    // drawn for (the wire is 0.4 pixel wide at 64^2) and whose references
-    // take seconds (Chmutov's octic ~80 s); each method at its default.
+    // drawn for (the wire is 0.4 pixel wide at 64^2), small because their
+    // references are slow (Chmutov's octic most); each method at its default.
     std::error_code ec;
     for (const auto& f : std::filesystem::directory_iterator(dir + "/stress", ec))
       if (f.path().extension() == ".toml") s.scenes.push_back(f.path().string());

@@ -8,16 +8,14 @@
 // the renderer's pixel buffers and the presenter's source image, and a
 // driver that specialises shaders on the uniform buffer (lavapipe inlines
 // uniforms; the image size is still there) could compile one variant per
-// size. Measured on lavapipe (Mesa 22.3.6) after commit 2967896: a first
-// frame at a new size costs the same as a repeat (no recompile), so the
-// ladder is for the allocations and the controller's stability. The old
-// multiplicative controller, started at 2 and clamped at 1 and 4, wandered
-// over a dozen sizes per session (205x154, 250x188, 256x192, 164x123...).
+// size. On lavapipe a first frame at a new size costs the same as a repeat
+// (no recompile), so the ladder is for the allocations and the controller's
+// stability: a free multiplicative controller wanders over many sizes in a
+// session.
 //
-// Why a cost model: after the camera-in-storage-buffer change a beam-cast
-// frame is close to linear in its pixels on lavapipe (torus: 256x192 20 ms,
-// 320x240 30 ms, 400x300 44 ms, 640x480 100 ms: ~3 ms fixed; Kummer ~18 ms
-// fixed), so a line through the times of two rungs predicts them all: the
+// Why a cost model: a beam-cast frame's time on lavapipe is close to linear
+// in its pixels, plus a fixed cost that depends on the scene, so a line
+// through the times of two rungs predicts them all: the
 // controller jumps straight to the right rung instead of stepping once per
 // preview, and each rung's time is averaged (timings on a shared CPU are noisy).
 #pragma once
@@ -31,9 +29,9 @@ inline constexpr std::array<double, 7> kPreviewScales{1.0, 1.25, 1.6, 2.0, 2.5, 
 
 class PreviewSchedule {
  public:
-  // budget_ms: the wanted render time of a preview. 40 ms: ~25 images/s
+  // budget_ms: the wanted render time of a preview. 40 ms: 25 images/s
   // while moving, which on a 2-core lavapipe machine still leaves the UI its
-  // share (a drawn UI frame costs ~10 ms of CPU).
+  // share of the CPU (drawing a UI frame is not free there).
   explicit PreviewSchedule(double budget_ms = 40.0) : budget_ms_(budget_ms) {}
 
   double scale() const { return kPreviewScales[level_]; }
@@ -90,8 +88,8 @@ class PreviewSchedule {
     long seen = 0;  // count_ at its last sample; 0: never
   };
   double budget_ms_;
-  // The fixed cost of a frame whatever its size: scene-dependent (lavapipe,
-  // beam: ~3 ms for the torus, ~18 ms for Kummer), estimated from two rungs.
+  // The fixed cost of a frame whatever its size: scene-dependent (more for
+  // costlier formulas), estimated from two rungs.
   double fixed_ms_ = 4.0;
   std::array<Rung, kPreviewScales.size()> rungs_{};
   long count_ = 0;

@@ -1,8 +1,8 @@
 // The viewer's render thread. The UI thread never waits for the engine: it
 // posts jobs (the newest replaces any not yet started) and takes finished
-// images when there are any. A full-quality frame of a gallery scene takes
-// 150-700 ms on lavapipe and a new surface's pipelines 0.5-3 s to build, far
-// over the ~100 ms a UI frame may take, so both happen here.
+// images when there are any. A full-quality frame of a gallery scene, and
+// more so building a new surface's pipelines, takes far longer on lavapipe
+// than a UI frame may, so both happen here.
 //
 // The worker renders on its own Vulkan context (a second logical device on
 // the window's physical device): lavapipe has one queue, and on a shared queue

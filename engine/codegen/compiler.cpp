@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// glslang's process-wide tables are built once (the first parse costs ~100 ms).
+// glslang's process-wide tables are built once (building them is a good part of the first compile).
 void init_glslang() {
   static std::once_flag once;
   std::call_once(once, [] {
@@ -97,7 +97,7 @@ CompileResult compile_compute(const std::string& glsl, const std::string& name) 
   if (!program.link(messages))
     throw Error(ErrorKind::Compile, "GLSL link of " + name + " failed:\n" + std::string(program.getInfoLog()));
   glslang::SpvOptions opt;
-  opt.disableOptimizer = true;  // spirv-opt costs 50-120 ms and gains nothing on lavapipe (DESIGN.md §6)
+  opt.disableOptimizer = true;  // spirv-opt adds compile time and gains nothing on lavapipe (docs/spec.md §6)
   glslang::GlslangToSpv(*program.getIntermediate(EShLangCompute), r.spirv, &opt);
 
   if (!cached.empty()) {

@@ -31,14 +31,13 @@
 // own search must end in a hit, exactly); otherwise its quadrants are tried,
 // down to single rays, which are cast. Threads take tiles, in rows.
 //
-// Where the time goes (torus, 128², one thread, counted evaluations): the
-// unculled reference spends ~15 M interval and ~16 M point evaluations on
-// coverage rays and ~8 M interval evaluations on first-root searches (1.5 M
-// for the centre depth rays, the rest for the coverage rays of silhouette
-// pixels whose centre ray misses); culling cuts the coverage part to ~12 M
-// and ~7 M (~5 M of those in the tests, ~6 M in near misses within a pixel
-// of the silhouette, which only their own search can decide), and the
-// fallback casts only the rays known to hit. The first-root searches are left as they are:
+// Where the time goes (counted evaluations): the unculled reference spends
+// most of them on coverage rays and the rest on first-root searches (for
+// the centre depth rays, and for the coverage rays of silhouette pixels
+// whose centre ray misses). Culling cuts the coverage part, down to the
+// tests themselves and the near misses within a pixel of the silhouette,
+// which only their own search can decide, and the fallback casts only the
+// rays known to hit. The first-root searches are left as they are:
 // their result depends on every leaf of their tree, so any pruning or range
 // change could move Z by an ulp.
 #include "cpu/reference.h"
@@ -360,9 +359,9 @@ ReferenceOptions reference_options_for(const Scene& scene) {
 // one frustum test instead of 64 pixel tests.
 constexpr int kTile = 8;
 // A frustum test may take kTestPerRay evaluations per ray it can save: a
-// ray that reaches a test costs far more (measured on the torus at 128²:
-// ~40 evaluations for a hit, ~100 to 200 for a near miss), and a smaller
-// budget stops the tests of small ray groups before they can cull.
+// ray that reaches a test costs far more (a hit's search, more so a near
+// miss's), and a smaller budget stops the tests of small ray groups before
+// they can cull.
 constexpr long kTestPerRay = 16;
 
 Frame render_reference(const Scene& scene, const ReferenceOptions& opts,

@@ -1,4 +1,4 @@
-// The CPU reference renderer (DESIGN.md §4): double precision with directed
+// The CPU reference renderer (docs/spec.md §4): double precision with directed
 // rounding. Per sample ray, the first root by interval bisection to a tight
 // tolerance (engine/interval/interval.h), then sign-change refinement; per pixel,
 // n x n stratified rays (8 x 8 by default) for coverage. The independent
@@ -39,14 +39,14 @@ struct ReferenceOptions {
   // Not part of the result, so not in the cache key.
   double time_limit_s = 0.0;
   // Where Z and N come from. 0: the nearest hit of the n x n coverage rays
-  // (DESIGN.md §2's "nearest hit of the pixel"). k > 0: the nearest hit of
+  // (docs/spec.md §2's "nearest hit of the pixel"). k > 0: the nearest hit of
   // k x k rays through the centres of a k x k grid over the pixel: the rays a
   // method samples depth along (1: the pixel centre, as with 1 beam per
   // pixel; 2: the quarter-pixel centres, as with 4), falling back to the
   // coverage rays where none of them hits. The metrics' depth and normal
   // errors need k matched to the method: against the 64 coverage rays' nearest
   // hit, a render's centre-ray depth differs by the surface's depth variation
-  // across the pixel (median 0.8% on a 32x32 sphere), which is not an error.
+  // across the pixel, which is not an error.
   int depth_rays_per_side = 0;
   // Skip the rays of tiles and pixels whose frustum holds no surface (see
   // above). Not in the cache key: the frame is the same either way.
@@ -58,7 +58,7 @@ struct TimeLimitExceeded : Error {
   using Error::Error;
 };
 
-// The reference a render of `scene` is judged against (DESIGN.md §4): the
+// The reference a render of `scene` is judged against (docs/spec.md §4): the
 // default 8 x 8 coverage rays, depth and normal along the rays the scene's
 // beams_per_pixel samples (depth_rays_per_side 1 or 2).
 ReferenceOptions reference_options_for(const Scene& scene);

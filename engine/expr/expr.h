@@ -28,7 +28,7 @@ struct Expr {
   bool uses(Op op) const;
 };
 
-// Parses `formula` (DESIGN.md §2 "Formula syntax") with named parameters
+// Parses `formula` (docs/spec.md §2 "Formula syntax") with named parameters
 // substituted as constants. Throws ParseError with the column.
 Expr parse(const std::string& formula, const std::map<std::string, double>& params = {});
 

@@ -1,5 +1,5 @@
 // Frame output through OpenImageIO: the 8-bit sRGB colour image and the
-// float32 EXR of DESIGN.md §2 ("Outputs").
+// float32 EXR of docs/spec.md §2 ("Outputs").
 #include "image/image_io.h"
 
 #include <algorithm>

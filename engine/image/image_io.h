@@ -1,6 +1,6 @@
 // Writes a rendered frame: an 8-bit sRGB colour image (PNG or any format
 // OpenImageIO writes, chosen by the file extension) and the per-pixel float32
-// OpenEXR of DESIGN.md §2 with channels R G B A Z N.X N.Y N.Z.
+// OpenEXR of docs/spec.md §2 with channels R G B A Z N.X N.Y N.Z.
 #pragma once
 #include <map>
 #include <string>

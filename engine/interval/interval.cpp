@@ -170,7 +170,7 @@ Interval abs_iv(Interval a) {
   if (a.hi <= 0.0) return {-a.hi, -a.lo};
   return {0.0, std::fmax(-a.lo, a.hi)};
 }
-// x^y for real y: exp(y * log(x)), defined for x > 0 only (DESIGN.md §2).
+// x^y for real y: exp(y * log(x)), defined for x > 0 only (docs/spec.md §2).
 Interval pow_iv(Interval a, Interval b) {
   Interval l = log_iv(a);
   if (l.is_empty()) return l;
@@ -215,7 +215,7 @@ Interval apply(Op op, Interval a, Interval b, int n) {
 
 Interval eval_interval(const Expr& e, Interval x, Interval y, Interval z) {
   // Per-thread scratch, reused: the renderer evaluates millions of times,
-  // and an allocation per call cost ~10% of the reference's time.
+  // and an allocation per call would be a visible part of its time.
   thread_local std::vector<Interval> v;
   v.resize(e.nodes.size());
   RoundUpward up;

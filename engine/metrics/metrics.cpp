@@ -1,4 +1,4 @@
-// Accuracy metrics of DESIGN.md §4 (definitions in metrics.h).
+// Accuracy metrics of docs/spec.md §4 (definitions in metrics.h).
 #include "metrics/metrics.h"
 
 #include <algorithm>

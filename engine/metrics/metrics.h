@@ -1,5 +1,5 @@
 // Accuracy of a rendered frame against the CPU reference, exactly as
-// DESIGN.md §4 defines it; the one implementation used by the tests and by
+// docs/spec.md §4 defines it; the one implementation used by the tests and by
 // `beamcast bench` / `beamcast compare`, so a number means the same
 // everywhere.
 //
@@ -12,7 +12,7 @@
 // (the pixel centre for 1 beam per pixel, the quarter-pixel centres for 4).
 // Against a reference whose Z is the nearest of all 64 rays instead, the
 // depth error would measure the surface's depth variation across a pixel,
-// not the method (median 0.8% for a 32x32 sphere).
+// not the method.
 //
 // Typical use (the benchmark):
 //   Frame ref = cached_reference(scene, reference_options_for(scene), cache_dir());
@@ -105,7 +105,7 @@ bool pixel_hit(const Frame& f, size_t k);
 double temporal_instability(const Frame& a, const Frame& b);
 
 // §4's rotation for temporal stability: the camera turned by `deg` degrees
-// about the target, around the camera's own up axis u (DESIGN.md §2,
+// about the target, around the camera's own up axis u (docs/spec.md §2,
 // u = r x f, perpendicular to the view direction), right-handed. The distance
 // eye→target is kept and the view direction turns by exactly `deg`; the
 // returned up is u itself, so the frame (r, u) turns rigidly with no roll.
