@@ -1,4 +1,4 @@
-// The viewer's benchmark mode (beamcast-view --bench N): orbit for N UI
+// The viewer's benchmark mode (beamcast-view --bench-frames N): orbit for N UI
 // frames, let the camera settle, render a few still full-quality images,
 // print the rates, quit. Viewer::BenchState is its bookkeeping.
 #pragma once
