@@ -13,7 +13,8 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 # Warnings on; a switch over the op enum that misses a case is an error, so
-# adding an op to engine/expr/ops.def without handling it everywhere fails the build.
+# adding a row to the ops table (engine/expr/ops.h) without handling it everywhere
+# fails the build.
 # -Wno-missing-field-initializers: Vulkan structs are written `VkFooInfo ci{VK_STRUCTURE_TYPE_FOO}`,
 # which zero-initialises the other members on purpose.
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Werror=switch -Werror=return-type
@@ -78,7 +79,8 @@ if(BEAMCAST_VIEWER)
     viewer/surface_editor.cpp viewer/orbit_camera.cpp viewer/render_worker.cpp)
   target_link_libraries(beamcast_viewer_core PUBLIC beamcast_engine)
   add_executable(beamcast-view
-    viewer/main.cpp viewer/viewer.cpp viewer/panel.cpp viewer/presenter.cpp viewer/window.cpp)
+    viewer/main.cpp viewer/viewer.cpp viewer/viewer_bench.cpp viewer/panel.cpp viewer/presenter.cpp
+    viewer/window.cpp)
   target_include_directories(beamcast-view PRIVATE ${IMGUI_INCLUDEDIR}/backends)
   target_link_libraries(beamcast-view PRIVATE beamcast_viewer_core glfw PkgConfig::IMGUI)
 endif()
