@@ -35,10 +35,9 @@ DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluato
           ? std::vector<Evaluator>{Evaluator::Interval, Evaluator::IntervalGradient, Evaluator::PointBound}
       : which == Evaluator::PointBound ? std::vector<Evaluator>{Evaluator::Interval, Evaluator::PointBound}
                                        : std::vector<Evaluator>{which};
-  PassKernel k = build_pass_kernel(ctx, e, "eval/eval.comp", evs, o,
-                                   {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                    VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-                                   "eval");
+  std::vector<VkDescriptorType> bindings(gpu::kEvalBindings, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
+  bindings[gpu::kEvalBindParams] = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+  PassKernel k = build_pass_kernel(ctx, e, "eval/eval.comp", evs, o, std::move(bindings), "eval");
   kernel_ = std::move(k.kernel);
   from_cache_ = k.spirv_from_cache;
   params_ = std::make_unique<vk::Buffer>(ctx, sizeof(gpu::EvalParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
@@ -61,8 +60,14 @@ void DeviceEvaluator::run(const std::vector<glm::vec4>& in, uint32_t count, std:
     out_ = std::make_unique<vk::Buffer>(ctx_, out_bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     rebind = true;
   }
-  if (rebind) kernel_->bind({params_.get(), in_.get(), out_.get()});
-  params_->as<gpu::EvalParams>()->count = glm::uvec4(count, 0, 0, 0);
+  if (rebind) {
+    std::vector<const vk::Buffer*> bound(gpu::kEvalBindings);
+    bound[gpu::kEvalBindParams] = params_.get();
+    bound[gpu::kEvalBindInputs] = in_.get();
+    bound[gpu::kEvalBindOutputs] = out_.get();
+    kernel_->bind(bound);
+  }
+  *params_->as<gpu::EvalParams>() = gpu::EvalParams{count, 0, 0, 0};
   std::memcpy(in_->data(), in.data(), in_bytes);
   vk::Recorder rec(ctx_);
   rec.dispatch(*kernel_, {count, 1, 1});

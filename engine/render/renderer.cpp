@@ -34,10 +34,10 @@ Renderer::Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptio
   ShaderOptions so;
   so.widen_exact = opts.widen_exact;
   so.affine = opts.affine;
-  // params (uniform), pixels, counters, params again (storage: the camera's fields).
-  const std::vector<VkDescriptorType> per_pixel_bindings{
-      VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-      VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+  // The per-pixel passes' bindings (types.h's kRayBind*): the params a
+  // uniform, the rest (the camera's copy of them among them) storage.
+  std::vector<VkDescriptorType> per_pixel_bindings(gpu::kRayBindings, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
+  per_pixel_bindings[gpu::kRayBindParams] = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
   switch (opts.method) {
     case Method::Ray: {
       PassKernel k = build_pass_kernel(ctx, expr_, "ray/ray.comp",
@@ -90,26 +90,37 @@ RenderResult Renderer::render(const Scene& scene) {
                                       " MiB buffer, more than this device's storage buffer limit");
   if (!pixels_ || pixels_->size() != bytes) {
     pixels_ = std::make_unique<vk::Buffer>(ctx_, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-    if (ray_) ray_->bind({params_.get(), pixels_.get(), counters_.get(), params_.get()});
+    if (ray_) {
+      std::vector<const vk::Buffer*> bound(gpu::kRayBindings);
+      bound[gpu::kRayBindParams] = params_.get();
+      bound[gpu::kRayBindPixels] = pixels_.get();
+      bound[gpu::kRayBindCounters] = counters_.get();
+      bound[gpu::kRayBindCamera] = params_.get();
+      ray_->bind(bound);
+    }
   }
 
   CameraFrame cam = make_camera(scene);
-  auto v4 = [](const glm::dvec3& v, double w) { return gpu::vec4(glm::vec3(v), static_cast<float>(w)); };
   auto a3 = [](const std::array<double, 3>& a) { return glm::dvec3(a[0], a[1], a[2]); };
-  gpu::FrameParams& fp = *params_->as<gpu::FrameParams>();
-  fp.eye = v4(cam.eye, cam.ortho ? 1.0 : 0.0);
-  fp.forward = v4(cam.f, cam.k);
-  fp.right = v4(cam.r, cam.aspect);
-  fp.up = v4(cam.u, cam.near);
-  fp.box_lo = gpu::vec4(static_cast<float>(bounds_[0]), static_cast<float>(bounds_[2]),
-                        static_cast<float>(bounds_[4]), 0.0f);
-  fp.box_hi = gpu::vec4(static_cast<float>(bounds_[1]), static_cast<float>(bounds_[3]),
-                        static_cast<float>(bounds_[5]), 0.0f);
-  fp.color = v4(a3(scene.shading.color), 1.0);
-  fp.background = v4(a3(scene.shading.background), 1.0);
-  fp.light = v4(glm::normalize(a3(scene.shading.light)), 0.0);
+  auto to_f = [](double v) { return static_cast<float>(v); };
+  gpu::FrameParams fp{};
+  fp.eye = gpu::vec3(cam.eye);
+  fp.ortho = cam.ortho ? 1u : 0u;
+  fp.forward = gpu::vec3(cam.f);
+  fp.half_height = to_f(cam.k);
+  fp.right = gpu::vec3(cam.r);
+  fp.aspect = to_f(cam.aspect);
+  fp.up = gpu::vec3(cam.u);
+  fp.near = to_f(cam.near);
+  fp.box_lo = gpu::vec3(to_f(bounds_[0]), to_f(bounds_[2]), to_f(bounds_[4]));
+  fp.box_hi = gpu::vec3(to_f(bounds_[1]), to_f(bounds_[3]), to_f(bounds_[5]));
+  fp.color = gpu::vec3(a3(scene.shading.color));
+  fp.background = gpu::vec3(a3(scene.shading.background));
+  fp.light = gpu::vec3(glm::normalize(a3(scene.shading.light)));
   uint32_t side = scene.image.beams_per_pixel == 4 ? 2u : 1u;
-  fp.size = glm::uvec4(W, H, side, opts_.samples);
+  fp.size = gpu::uvec2(W, H);
+  fp.samples_per_side = side;
+  fp.ray_steps = opts_.samples;
   // View depths of the scene box: every point of it lies between the depths
   // of its nearest and farthest corners (rounded outward for float).
   double wmin = INFINITY, wmax = -INFINITY;
@@ -121,10 +132,14 @@ RenderResult Renderer::render(const Scene& scene) {
   }
   wmin = std::max(wmin - 1e-6 * std::fabs(wmin), cam.near);
   wmax = wmax + 1e-6 * std::fabs(wmax) + 1e-30;
-  fp.tol = gpu::vec4(static_cast<float>(opts_.depth_tol), static_cast<float>(opts_.budget),
-                     static_cast<float>(wmin), static_cast<float>(wmax));
-  fp.beam = gpu::vec4(opts_.beam.precision, opts_.beam.window, opts_.beam.coarse_precision * opts_.beam.precision,
-                       opts_.beam.probe_steps);
+  fp.depth_tol = to_f(opts_.depth_tol);
+  fp.budget = opts_.budget;
+  fp.box_depths = gpu::vec2(to_f(wmin), to_f(wmax));
+  fp.fine_precision = opts_.beam.precision;
+  fp.window = opts_.beam.window;
+  fp.coarse_precision = opts_.beam.coarse_precision * opts_.beam.precision;
+  fp.probe_steps = opts_.beam.probe_steps;
+  *params_->as<gpu::FrameParams>() = fp;
 
   vk::Recorder rec(ctx_);
   rec.fill(*counters_, 0, "clear counters");

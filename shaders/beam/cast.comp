@@ -91,7 +91,7 @@ BeamRays beam_rays(vec2 SX, vec2 SY) {
   vec2 oy = i_add(i_mul_s(SX, lat0.y), i_mul_s(SY, lat1.y));
   vec2 oz = i_add(i_mul_s(SX, lat0.z), i_mul_s(SY, lat1.z));
   BeamRays r;
-  if (fp.eye.w == 0.0)
+  if (fp.ortho == 0u)
     r = BeamRays(vec2(e.x), vec2(e.y), vec2(e.z), i_add(vec2(f.x), ox), i_add(vec2(f.y), oy), i_add(vec2(f.z), oz),
                  vec3(0.0), vec3(0.0));
   else
@@ -172,7 +172,7 @@ BeamCentre beam_centre(vec2 SX, vec2 SY) {
 // component within 4 ulps of its terms' magnitudes (at most 4 ops deep).
 AF af_coord(float e, float f, float l0, float l1, BeamCentre c, float mw, float hw) {
   float bx = c.hx * l0, by = c.hy * l1;
-  if (fp.eye.w == 0.0) {
+  if (fp.ortho == 0u) {
     float b = f + c.m.x * l0 + c.m.y * l1;
     float mb = abs(f) + abs(c.m.x * l0) + abs(c.m.y * l1);
     AF a = AF(e + mw * b, vec3(hw * b, mw * bx, mw * by), 0.0);
@@ -250,7 +250,7 @@ vec2 mean_value_in_beam(vec2 W, BeamRays br, BeamCentre c, IG g, vec2 X0, vec2 Y
   float dw = mag_of_dot(prod_i(g.x, br.bx), prod_i(g.y, br.by), prod_i(g.z, br.bz));
   float mw = 0.5 * (W.x + W.y);
   // W >= 0 (see piece_may_hold_surface); W.y - mw is exact (Sterbenz).
-  float hw = iv_radius(W, mw), sw = fp.eye.w == 0.0 ? W.y : 1.0;
+  float hw = iv_radius(W, mw), sw = fp.ortho == 0u ? W.y : 1.0;
   // 4 roundings at most on the longest chain (sw * hx, * gr, two sums), each
   // within half an ulp: 16 ulps more, and FLT_MIN per op where products
   // of tiny values flush to 0, bound the rest.
@@ -356,7 +356,7 @@ struct Beam {
   BeamRays br;
   BeamCentre centre;  // mean-value grids only
   float slope, w1, lo, seg_len, span;
-  float prec;  // this grid's precision-limit factor (fp.beam.x on the last grid, fp.beam.z above)
+  float prec;  // this grid's precision-limit factor (fp.fine_precision on the last grid, fp.coarse_precision above)
   uint index, n, iter, evals0;  // index in this grid; evals0: the invocation's evaluation count when it started
   vec2 piece;
 };
@@ -365,7 +365,7 @@ struct Beam {
 Beam start_beam(uint i) {
   Beam b;
   b.index = i;
-  float w_start = fp.up.w;  // near
+  float w_start = fp.near;  // near
   if (bp.level.z == 1u) {
     b.cell = grid_xy(i, bp.queue.w);
   } else {
@@ -376,13 +376,13 @@ Beam start_beam(uint i) {
   uint side = bp.level.y;
   // The beam's rectangle in normalised coordinates, rounded outward so it
   // holds every sample ray of its pixels.
-  float spp = float(fp.size.z);  // samples per pixel side
+  float spp = float(fp.samples_per_side);  // samples per pixel side
   vec2 p0 = vec2(b.cell * side) / spp, p1 = vec2((b.cell + 1u) * side) / spp;
-  vec2 size = vec2(fp.size.xy);
+  vec2 size = vec2(fp.size);
   b.SX = vec2(dn(2.0 * p0.x / size.x - 1.0), up(2.0 * p1.x / size.x - 1.0));
   b.SY = vec2(dn(1.0 - 2.0 * p1.y / size.y), up(1.0 - 2.0 * p0.y / size.y));
   // Its width at depth w: w * slope (perspective) or slope (orthographic).
-  b.slope = max((b.SX.y - b.SX.x) * fp.forward.w * fp.right.w, (b.SY.y - b.SY.x) * fp.forward.w);
+  b.slope = max((b.SX.y - b.SX.x) * fp.half_height * fp.aspect, (b.SY.y - b.SY.x) * fp.half_height);
   b.br = beam_rays(b.SX, b.SY);
 #if BC_CAST_FORM != 0
   b.centre = beam_centre(b.SX, b.SY);
@@ -392,9 +392,9 @@ Beam start_beam(uint i) {
   b.w1 = min(g_depths.y, wb.y);
   // First segment: the whole range on the first grid; for a child, its
   // parent's piece (its parent, a grid wider than one sample, stops at
-  // precision fp.beam.z of its width, twice the child's).
-  b.seg_len = bp.level.z == 1u ? b.w1 - w0 : 2.0 * fp.beam.z * (fp.eye.w != 0.0 ? b.slope : b.slope * max(w0, 0.0));
-  b.prec = bp.level.y > 1u ? fp.beam.z : fp.beam.x;
+  // precision fp.coarse_precision of its width, twice the child's).
+  b.seg_len = bp.level.z == 1u ? b.w1 - w0 : 2.0 * fp.coarse_precision * (fp.ortho != 0u ? b.slope : b.slope * max(w0, 0.0));
+  b.prec = bp.level.y > 1u ? fp.coarse_precision : fp.fine_precision;
   b.lo = w0;
   b.span = min(b.seg_len, b.w1 - w0);
   b.n = 1u;
@@ -411,13 +411,13 @@ bool search_step(inout Beam b) {
   uint level = uint(findMSB(b.n));
   float w = b.span * exp2(-float(level));
   float wa = b.lo + float(b.n - (1u << level)) * w, wb = wa + w;
-  if (b.iter++ >= uint(fp.tol.y)) {  // out of budget: undecided, conservatively found
+  if (b.iter++ >= fp.budget) {  // out of budget: undecided, conservatively found
     g_undecided++;
     b.piece = vec2(wa, b.w1);
     return true;
   }
   if (piece_may_hold_surface(vec2(dn(wa), up(wb)), b.br, b.centre)) {
-    float width = fp.eye.w != 0.0 ? b.slope : b.slope * max(wa, 0.0);
+    float width = fp.ortho != 0u ? b.slope : b.slope * max(wa, 0.0);
     if (w <= b.prec * width || level >= kMaxSearchLevel) {
       b.piece = vec2(wa, wb);
       return true;
@@ -495,8 +495,8 @@ void finish_beam(Beam b) {
 // not either (nor on whether the subgroup's lanes run together).
 void main() {
   load_camera();
-  g_lat0 = (fp.forward.w * fp.right.w) * g_right;
-  g_lat1 = fp.forward.w * g_up;
+  g_lat0 = (fp.half_height * fp.aspect) * g_right;
+  g_lat1 = fp.half_height * g_up;
   uint count = bp.level.z == 1u ? bp.grid.x : min(counters[bp.slots.x], bp.grid.w);
   uint lanes = gl_NumWorkGroups.x * gl_WorkGroupSize.x;
   // The first grid's beam count, in its slot like every later grid's (the

@@ -9,7 +9,7 @@
 // the centre ray from the beam's start (its parent's piece's near end:
 // everything nearer is proven empty) at steps of one sample's
 // precision-limit length, over the parent's piece (2 x side steps) and
-// fp.beam.w steps more, up to the first sign change. When every sample of a
+// fp.probe_steps steps more, up to the first sign change. When every sample of a
 // beam finds one, the beam is settled: its samples take those roots, refined
 // to float resolution (shading uses them as found), and it is not cast.
 // Otherwise (a silhouette, a feature thinner than a sample, a root further
@@ -42,10 +42,10 @@ layout(push_constant) uniform P { BeamPass bp; };
 bool probe_ray(uvec2 cell, float w0, float steps, out vec3 o, out vec3 d, out vec4 br) {
   // A one-sample beam's width at depth w is w * slope (perspective) or slope
   // (orthographic), as in cast.comp.
-  bool ortho = fp.eye.w != 0.0;
-  float slope = 2.0 * fp.forward.w / (float(fp.size.z) * float(fp.size.y));
-  float step = fp.beam.x * (ortho ? slope : slope * max(w0, 0.0));
-  make_ray((vec2(cell) + 0.5) / float(fp.size.z), o, d);
+  bool ortho = fp.ortho != 0u;
+  float slope = 2.0 * fp.half_height / (float(fp.samples_per_side) * float(fp.size.y));
+  float step = fp.fine_precision * (ortho ? slope : slope * max(w0, 0.0));
+  make_ray((vec2(cell) + 0.5) / float(fp.samples_per_side), o, d);
   br = vec4(0.0);
   float t0, t1;
   if (!(step > 0.0) || !clip(o, d, t0, t1)) return false;
@@ -78,7 +78,7 @@ void main() {
   float w0 = max(uintBitsToFloat(q.y), g_depths.x);
   vec3 o, d;
   vec4 br;
-  bool found = inside && probe_ray(cell, w0, 2.0 * float(side) + fp.beam.w, o, d, br);
+  bool found = inside && probe_ray(cell, w0, 2.0 * float(side) + fp.probe_steps, o, d, br);
   // Whether every sample of the beam found a root: one ballot, as a beam's
   // samples are consecutive lanes of one subgroup (the host probes beams of
   // at most a subgroup's lanes, a power of two, so they never straddle
@@ -110,7 +110,7 @@ void main() {
   // Kummer at 512^2, the same frames.)
   uvec4 to_hits = subgroupBallot(settled && inside);
   uint n_hits = subgroupBallotBitCount(to_hits), hits0 = 0u;
-  if (subgroupElect() && n_hits > 0u) hits0 = atomicAdd(counters[kCounterQueue + kShadeSlot], n_hits);
+  if (subgroupElect() && n_hits > 0u) hits0 = atomicAdd(counters[kCounterQueue + kHitsSlot], n_hits);
   hits0 = subgroupBroadcastFirst(hits0);
   uint at_hits = hits0 + subgroupBallotExclusiveBitCount(to_hits);
   if (settled && inside && at_hits < bp.grid.y * bp.grid.z)

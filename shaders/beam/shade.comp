@@ -122,13 +122,13 @@ struct Acc {
 
 #if BC_SHADE_PASS == 1 || BC_SHADE_PASS == 2 || BC_SHADE_PASS == 5
 // The part of a cast piece's centre ray o + t d to look at: from the piece's
-// near end through a window of fp.beam.y piece lengths past it (c), and the
+// near end through a window of fp.window piece lengths past it (c), and the
 // ray's exit from the box (t1). False if the ray misses the box.
 bool piece_window(vec3 o, vec3 d, vec2 piece, out float a, out float c, out float t1) {
   float t0;
   bool in_box = clip(o, d, t0, t1);
   a = max(piece.x, t0);
-  c = min(piece.y + fp.beam.y * (piece.y - piece.x), t1);
+  c = min(piece.y + fp.window * (piece.y - piece.x), t1);
   return in_box && a <= c;
 }
 
@@ -219,7 +219,7 @@ void shade_sample(vec3 o, vec3 d, vec2 piece, float t, inout Acc acc) {
 // deferred the pixel to the search (no sign change).
 bool add_sample(uvec2 px, vec2 offset, vec2 piece, inout Acc acc) {
   if (piece.x < 0.0) {
-    acc.rgb += fp.background.xyz;
+    acc.rgb += fp.background;
     return true;
   }
   vec3 o, d;
@@ -263,7 +263,7 @@ void main() {
   bool queued = hit && append(cast_piece ? bp.queue.y : bp.queue.w, cast_piece ? bp.slots.y : bp.slots.z, px);
   if (hit && !queued)
     // (A full queue, which cannot happen, leaves a hit pixel flat: the surface colour, covered.)
-    write_pixel(px, vec4(fp.color.xyz, 1.0), vec4(0.0, 0.0, 0.0, 1.0));
+    write_pixel(px, vec4(fp.color, 1.0), vec4(0.0, 0.0, 0.0, 1.0));
   flush_work(px);
 }
 #elif BC_SHADE_PASS == 5
@@ -365,7 +365,7 @@ void main() {
   // the shading. Measured at 4 bpp, 512^2, the same frames: the pass took
   // 22.5 -> 14.7 ms on Kummer, 28.2 -> 16.3 on Barth, 4.3 -> 2.2 on torus,
   // 9.6 -> 4.7 on tangle, 6.7 -> 3.6 on blobs; at 1 bpp level.
-  uint s = fp.size.z, n = s * s, need = 0u;
+  uint s = fp.samples_per_side, n = s * s, need = 0u;
   vec2 pieces[4];
   float ts[4];
   for (uint k = 0u; k < n; ++k) {
@@ -395,7 +395,7 @@ void main() {
   }
   for (uint k = 0u; k < n; ++k) {
     if (pieces[k].x < 0.0) {
-      acc.rgb += fp.background.xyz;
+      acc.rgb += fp.background;
       continue;
     }
     vec3 o, d;
@@ -407,7 +407,7 @@ void main() {
 #if BC_SHADE_PASS == 3
 #error "the hits pass is built for 1 or 2 samples per pixel side (BC_SHADE_SPP)"
 #endif
-  uint s = fp.size.z;
+  uint s = fp.samples_per_side;
   for (uint j = 0u; j < s; ++j)
     for (uint i = 0u; i < s; ++i) {
       uvec2 sample_xy = px * s + uvec2(i, j);

@@ -1,12 +1,8 @@
 // Grid indexing without integer division. lavapipe (LLVM on AVX2) has no
 // vector integer divide: a `/` or `%` by a value the compiler does not know
-// runs lane by lane, ~25 cycles per lane, on every invocation. Measured at
-// 512^2 (the same frames bit for bit, A/B with frames interleaved): the
-// 2-px probe's six divisions by its beam's sample count took it 10.1 ->
-// 8.5 ms on the torus and 6.4 -> 5.5 on Barth; the two in shading's hits
-// pass (a pixel index back to x, y) 2.8 -> 2.5 ms on Kummer, 5.2 -> 4.8
-// on the torus. So passes index with shifts where the divisor is a power
-// of two, and with grid_xy where it is not.
+// runs lane by lane, ~25 cycles per lane, on every invocation. So passes
+// index with shifts where the divisor is a power of two, and with grid_xy
+// where it is not.
 
 // Row-major index i of a grid w cells wide -> (x, y), w >= 1. The float
 // quotient is within 1 of i / w: float(i) and float(w) are each within

@@ -11,8 +11,8 @@ uint g_interval_evals = 0u, g_point_evals = 0u, g_undecided = 0u, g_singular = 0
 void make_ray(vec2 pix, out vec3 o, out vec3 d) {
   float sx = 2.0 * pix.x / float(fp.size.x) - 1.0;
   float sy = 1.0 - 2.0 * pix.y / float(fp.size.y);
-  float a = fp.right.w, k = fp.forward.w;
-  if (fp.eye.w == 0.0) {
+  float a = fp.aspect, k = fp.half_height;
+  if (fp.ortho == 0u) {
     o = g_eye;
     d = g_forward + sx * k * a * g_right + sy * k * g_up;
   } else {
@@ -24,14 +24,14 @@ void make_ray(vec2 pix, out vec3 o, out vec3 d) {
 // Clip o + t d to the box and to t >= near; false if nothing is left.
 bool clip(vec3 o, vec3 d, out float t0, out float t1) {
   vec3 inv = 1.0 / d;  // +-inf for axis-parallel rays: the slab test still works
-  vec3 ta = (fp.box_lo.xyz - o) * inv, tb = (fp.box_hi.xyz - o) * inv;
+  vec3 ta = (fp.box_lo - o) * inv, tb = (fp.box_hi - o) * inv;
   vec3 tmin = min(ta, tb), tmax = max(ta, tb);
-  t0 = max(max(max(tmin.x, tmin.y), tmin.z), fp.up.w);
+  t0 = max(max(max(tmin.x, tmin.y), tmin.z), fp.near);
   t1 = min(min(tmax.x, tmax.y), tmax.z);
   // Widen by a relative 2^-20 so rounding in the slab test never cuts surface
   // points on the box faces.
   float slack = 1e-6 * max(abs(t0), abs(t1));
-  t0 = max(t0 - slack, fp.up.w);
+  t0 = max(t0 - slack, fp.near);
   t1 = t1 + slack;
   return t0 <= t1;
 }
@@ -85,11 +85,11 @@ vec3 surface_normal(vec3 p, vec3 d) {
 vec3 shade(vec3 nrm, vec3 d) {
   vec3 v = -normalize(d);
   vec3 ns = dot(nrm, v) < 0.0 ? -nrm : nrm;  // light the side the eye sees
-  vec3 l = fp.light.xyz;
+  vec3 l = fp.light;
   float diffuse = max(dot(ns, l), 0.0);
   // Blinn-Phong: exponent 48 and weight 0.35 give a small, soft highlight.
   float spec = 0.35 * pow(max(dot(ns, normalize(l + v)), 0.0), 48.0);
-  return fp.color.xyz * (0.15 + 0.85 * diffuse) + vec3(spec);
+  return fp.color * (0.15 + 0.85 * diffuse) + vec3(spec);
 }
 
 // Adds this invocation's tallies to the frame's counters.

@@ -106,14 +106,14 @@ bool search_step(inout RaySearch s) {
   uint level = uint(findMSB(s.n));
   float w = s.span * exp2(-float(level));
   float ta = s.t0 + float(s.n - (1u << level)) * w, tb = ta + w;
-  if (s.iter++ >= uint(fp.tol.y)) {  // out of budget: undecided, conservatively a hit
+  if (s.iter++ >= fp.budget) {  // out of budget: undecided, conservatively a hit
     g_undecided++;
     s.found = s.candidate >= 0.0 ? s.candidate : ta;
     return true;
   }
   vec2 f = f_on_segment(s.o, s.d, vec2(ta, tb));
   if (!iv_is_empty(f) && iv_has_zero(f)) {
-    if (w > fp.tol.x * max(ta, 0.0) && level < kMaxSearchLevel) {
+    if (w > fp.depth_tol * max(ta, 0.0) && level < kMaxSearchLevel) {
       s.n = 2u * s.n;  // descend, nearer half first
       return false;
     }
@@ -153,7 +153,7 @@ float search_end(RaySearch s) {
 }
 
 // First t in [t0, t1] where the surface is (or may be), or -1, searched
-// from node 2^first_level. A segment no longer than fp.tol.x * t is a leaf;
+// from node 2^first_level. A segment no longer than fp.depth_tol * t is a leaf;
 // a leaf's sign change is refined to float resolution.
 float search(vec3 o, vec3 d, float t0, float t1, uint first_level) {
   RaySearch s = search_begin(o, d, t0, t1, first_level);

@@ -1,14 +1,20 @@
 // Structs and constants shared by the C++ host and the GLSL passes: one
-// definition, included by both (niagara-style). Members are vec4/uvec4 only,
-// so std140/std430 and C++ agree without padding rules; the host
-// static_asserts the sizes (engine/render/gpu_types.h).
+// definition, included by both (niagara-style). Members are laid out so
+// std140/std430 and C++ agree without hidden padding; the host
+// static_asserts the sizes and key offsets (engine/render/gpu_types.h).
 #ifndef BC_TYPES_H
 #define BC_TYPES_H
 
 #ifdef __cplusplus
+#include <cstdint>
+
 #include <glm/glm.hpp>
 namespace beamcast::gpu {
+using uint = std::uint32_t;
+using vec2 = glm::vec2;
+using vec3 = glm::vec3;
 using vec4 = glm::vec4;
+using uvec2 = glm::uvec2;
 using uvec4 = glm::uvec4;
 #define BC_CONST inline constexpr unsigned
 #else
@@ -57,10 +63,10 @@ BC_CONST kCounterQueue = 8;      // + level: beams pushed into the queue of that
 // 16 slots leave room for 2^15-sample tiles.
 BC_CONST kMaxBeamLevels = 16;
 // Queue-count slots (and args entries) of shading's march, search and hits
-// queues (shaders/beam/shade.comp): no grid uses the last three levels.
+// queues (shaders/beam/shade_*.comp): no grid uses the last three levels.
 BC_CONST kMarchSlot = kMaxBeamLevels - 1;
 BC_CONST kSearchSlot = kMaxBeamLevels - 2;
-BC_CONST kShadeSlot = kMaxBeamLevels - 3;
+BC_CONST kHitsSlot = kMaxBeamLevels - 3;
 BC_CONST kCounterLevelEvals = kCounterQueue + kMaxBeamLevels;  // + level: interval evaluations of that grid
 // + level: beams of a probed grid that the probe could not settle (then cast)
 BC_CONST kCounterProbeCast = kCounterLevelEvals + kMaxBeamLevels;
@@ -71,55 +77,196 @@ BC_CONST kMaxProbeSide = 8;
 
 // Per-frame parameters of a render pass, bound twice: as a uniform buffer
 // (fp) and as a read-only storage buffer (cam). Shaders read the camera's
-// fields (eye, forward, right and up .xyz, tol.zw) from cam only. lavapipe
+// fields (eye, forward, right, up, box_depths) from cam only: lavapipe
 // specialises a shader on the uniform values its loops and branches read
-// ("inline uniforms", ~2.5x faster frames) and recompiles when they change:
-// read from the uniform buffer, a moving camera cost a 1.5 s recompile per
-// frame (torus, 512^2). The other fields change only with the settings.
-// Passes copy the camera into registers at the top of main (load_camera in
-// shaders/common/camera.glsl): see there why.
+// ("inline uniforms") and recompiles when they change, so a moving camera
+// read from the uniform buffer would recompile every frame. The other
+// fields change only with the settings. Passes copy the camera into
+// registers at the top of main (load_camera in shaders/common/camera.glsl).
+// Layout: each vec3 starts a 16-byte row and a scalar fills its fourth
+// slot, as std140, std430 and C++ (glm::vec3 is 12 bytes) all agree; the
+// host checks the offsets (engine/render/gpu_types.h).
 struct FrameParams {
-  vec4 eye;         // xyz: eye E; w: 0 perspective, 1 orthographic
-  vec4 forward;     // xyz: f; w: k = tan(fovy/2) (perspective) or height/2 (ortho)
-  vec4 right;       // xyz: r; w: aspect W/H
-  vec4 up;          // xyz: u; w: near (rays start at view depth w >= near)
-  vec4 box_lo;      // xyz: bounds minimum
-  vec4 box_hi;      // xyz: bounds maximum
-  vec4 color;       // xyz: surface colour (linear)
-  vec4 background;  // xyz: background colour (linear)
-  vec4 light;       // xyz: unit direction towards the light
-  uvec4 size;       // x: width, y: height, z: samples per pixel side (1 or 2),
-                    // w: uniform steps along each ray (--method sample)
-  vec4 tol;         // x: leaf depth extent relative to depth; y: search budget (nodes);
-                    // z, w: smallest and largest view depth of the scene box's corners
-  vec4 beam;        // x: precision-limit factor (a piece is small when its depth extent
-                    //    is at most x times the beam's width there); y: centre-ray window;
-                    // z: the factor for grids of beams wider than one sample
-                    //    (BeamOptions::coarse_precision times x)
+  vec3 eye;               // the eye E
+  uint ortho;             // 0 perspective, 1 orthographic
+  vec3 forward;           // f, the view axis
+  float half_height;      // k: tan(fovy/2) (perspective) or the view's height/2 (orthographic)
+  vec3 right;             // r
+  float aspect;           // a = W/H
+  vec3 up;                // u
+  float near;             // rays start at view depth >= near
+  vec3 box_lo;            // the scene box's minimum
+  float pad0;
+  vec3 box_hi;            // the scene box's maximum
+  float pad1;
+  vec3 color;             // surface colour (linear)
+  float pad2;
+  vec3 background;        // background colour (linear)
+  float pad3;
+  vec3 light;             // unit direction towards the light
+  float pad4;
+  uvec2 size;             // image width, height in pixels
+  uint samples_per_side;  // samples per pixel side (1 or 2)
+  uint ray_steps;         // uniform steps along each ray (--method sample)
+  float depth_tol;        // a leaf's depth extent relative to its depth (--method ray, shading's search)
+  uint budget;            // nodes a search may visit before it is undecided
+  vec2 box_depths;        // smallest and largest view depth of the scene box's corners
+  // Precision-limit factor of the one-sample beams (a piece is small when
+  // its depth extent is at most this times the beam's width there).
+  float fine_precision;
+  float window;            // shading's centre-ray window past a cast piece, in piece lengths
+  // The factor for grids of beams wider than one sample
+  // (BeamOptions::coarse_precision times fine_precision).
+  float coarse_precision;
+  float probe_steps;       // the probe's steps past its beam's parent piece
 };
 
 // Push constants of one beam-casting pass (shaders/beam/cast.comp, args.comp).
 struct BeamPass {
-  uvec4 level;  // x: level (0 = the first grid), y: beam side in samples,
-                // z: 1 on the first grid (beams come from the tile grid, not a queue),
-                // w: refill threshold: a subgroup starts new beams in its idle lanes
-                //    once at most w lanes still search (0: when none does; cast.comp)
-  uvec4 queue;  // x: offset of the input queue, y: offset of the output queue,
-                // z: capacity of the output queue, w: first-grid tiles per row
-  uvec4 grid;   // x: first-grid tile count, y, z: sample grid width, height (pixels * side),
-                // w: capacity of the input queue
-  uvec4 work;   // per-beam work map (RenderOptions::work_map): x: 1 to record it;
-                // y: this pass's offset in the work buffer; z: cells per row of this grid;
-                // w (one sample per pixel, cast and probe): where shading's pixel queues
-                // begin in the queue buffer (hits, then march, width * height each); 0: none
-  uvec4 slots;  // x: the counter slot holding a queue-fed pass's beam count;
-                // y, z, w: args.comp turns counter slot y, times w invocations per
-                // beam (0: 1), into the indirect arguments at entry z
+  uvec4 level, queue, grid, work, slots;
 };
+
+// Push constants, one struct per pass, all scalars (and uvec2 at 8-byte
+// offsets) so std430 and C++ agree; at most 128 bytes (gpu_types.h).
+// Queue offsets are in entries of the queue buffer (QueueLayout), counter
+// slots index the counter buffer (kCounter*).
+
+// One grid of beams (shaders/beam/cast.comp).
+struct CastPass {
+  uint level;          // 0 = the first grid
+  uint side;           // beam side in samples
+  uint first_grid;     // 1: beams come from the tile grid, not a queue
+  uint refill_lanes;   // a subgroup starts new beams once at most this many lanes search (0: none)
+  uint in_queue;       // the beams (queue-fed grids)
+  uint in_capacity;    // entries the input queue holds
+  uint count_slot;     // the counter holding the input queue's count
+  uint out_queue;      // where the children go
+  uint out_capacity;   // entries the output queue holds
+  uint tiles_per_row;  // first-grid tiles per row
+  uint tile_count;     // first-grid tiles
+  uint work_map;       // 1: record each beam's evaluations (RenderOptions::work_map)
+  uvec2 grid_size;     // the sample grid: width, height (pixels * samples per side)
+  uint work_offset;    // this grid's cells in the work buffer
+  uint work_row;       // work cells per row of this grid
+  // Last grid, one sample per pixel: shading's march queue, one entry per
+  // beam at the beam's index (0: none; shading's pixel pass queues instead).
+  uint march_queue;
+  uint pad0;  // a multiple of 8 bytes, as std430 rounds the struct
+};
+
+// The centre-ray probe of a grid (shaders/beam/probe.comp).
+struct ProbePass {
+  uint side;           // beam side in samples (a power of two)
+  uint in_queue;       // the grid's beams
+  uint in_capacity;
+  uint count_slot;     // the counter holding their count
+  uvec2 grid_size;     // the sample grid: width, height
+  uint cast_queue;     // the beams it does not settle, for the cast
+  uint cast_capacity;
+  uint cast_slot;      // the counter of the cast queue
+  uint work_map;       // 1: record the point evaluations per sample
+  uint work_offset;    // the probe's cells in the work buffer (one per sample)
+  // One sample per pixel: shading's hits queue, which takes the settled
+  // pixels with their roots (the probe's other pipeline writes the samples).
+  uint hits_queue;
+};
+
+// Turns a queue's count into indirect dispatch arguments (shaders/beam/args.comp).
+struct ArgsPass {
+  uint count_slot;      // the counter holding the queue's count
+  uint capacity;        // entries the queue holds: the count is clamped to it
+  uint entry;           // which VkDispatchIndirectCommand of the args buffer to write
+  uint per_item;        // invocations per queued item (0: 1)
+  uint max_groups;      // at most this many groups (0: no limit; persistent passes)
+  uint count_overflow;  // 1: count the entries past the capacity (one args pass per counter does)
+};
+
+// Shading (shaders/beam/shade_*.comp; the shared work-map fields first).
+// Every pixel, with more than one sample per pixel (shade_pixels.comp).
+struct ShadePixelsPass {
+  uint work_map;     // 1: record shading's evaluations per pixel
+  uint work_offset;  // shading's cells: interval evaluations, then point evaluations, a pixel each
+  uint hits_queue;   // pixels whose hit samples are all the probe's roots
+  uint hits_slot;
+  uint march_queue;  // pixels with a cast piece
+  uint march_slot;
+  uint capacity;     // entries each queue holds
+};
+// The hits at the probe's roots (shade_hits.comp).
+struct ShadeHitsPass {
+  uint work_map, work_offset;
+  uint in_queue, in_capacity, count_slot;
+};
+// The march along the centre ray (shade_march.comp).
+struct ShadeMarchPass {
+  uint work_map, work_offset;
+  uint in_queue, in_capacity, count_slot;
+  uint search_queue;  // pixels whose march found no sign change
+  uint search_capacity;
+  uint search_slot;
+};
+// The interval search (shade_search.comp, shade_search_refill.comp).
+struct ShadeSearchPass {
+  uint work_map, work_offset;
+  uint in_queue, in_capacity, count_slot;
+  uint refill_lanes;  // the refilling pass's threshold, as CastPass's
+};
+
+// The regions of the beam caster's queue buffer (entries of a uvec2),
+// laid out once per image size by the host (BeamScheduler), which hands
+// each pass its regions in its push constants.
+struct QueueLayout {
+  // Two ping-pong halves, each a cell per sample of the finest grid, which
+  // bounds every grid: grid l reads half l % 2 and pushes to the other.
+  uint half_capacity;
+  uint halves[2];
+  // A probed grid's beams that the probe did not settle (a grid of 2-sample
+  // beams has at most one per 2x2 samples; the last grid uses the free half).
+  uint cast_queue;
+  uint cast_capacity;
+  // Shading's pixel queues, a pixel each: the hits, the march (both
+  // filled as the grids are cast, with one sample per pixel) and the
+  // search (the second half, free once the grids are cast).
+  uint hits_queue;
+  uint march_queue;
+  uint search_queue;
+  uint pixel_capacity;
+  uint entries;  // the buffer's size
+};
+
+// Binding indices (set 0), named once: the passes' `layout(binding = ...)`
+// and the host's layouts and bind lists use these.
+// The per-pixel methods (shaders/ray/ray.comp, shaders/sample/sample.comp).
+BC_CONST kRayBindParams = 0;    // FrameParams, uniform
+BC_CONST kRayBindPixels = 1;
+BC_CONST kRayBindCounters = 2;
+BC_CONST kRayBindCamera = 3;    // FrameParams again, storage (the camera's fields)
+BC_CONST kRayBindings = 4;
+// The beam caster's cast, probe and shading passes: one table, each pass
+// declares the bindings it uses.
+BC_CONST kBeamBindParams = 0;   // FrameParams, uniform
+BC_CONST kBeamBindPixels = 1;   // Pixel per pixel
+BC_CONST kBeamBindCounters = 2;
+BC_CONST kBeamBindSamples = 3;  // a piece (vec2) per sample
+BC_CONST kBeamBindQueue = 4;    // the queue buffer (QueueLayout)
+BC_CONST kBeamBindWork = 5;     // the work map
+BC_CONST kBeamBindCamera = 6;   // FrameParams again, storage
+BC_CONST kBeamBindCoverage = 7; // a float per pixel
+BC_CONST kBeamBindings = 8;
+// The argument pass (shaders/beam/args.comp).
+BC_CONST kArgsBindCounters = 0;
+BC_CONST kArgsBindArgs = 1;     // VkDispatchIndirectCommand per entry (uvec4)
+BC_CONST kArgsBindings = 2;
+// The evaluation pass (shaders/eval/eval.comp).
+BC_CONST kEvalBindParams = 0;   // EvalParams, uniform
+BC_CONST kEvalBindInputs = 1;
+BC_CONST kEvalBindOutputs = 2;
+BC_CONST kEvalBindings = 3;
 
 // Parameters of the evaluation pass (`beamcast eval`, property tests).
 struct EvalParams {
-  uvec4 count;  // x: number of boxes / points
+  uint count;  // number of boxes / points
+  uint pad0, pad1, pad2;
 };
 
 // One output pixel of a render. The beam caster writes only hit pixels,

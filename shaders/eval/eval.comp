@@ -13,16 +13,16 @@
 // 8: the affine form along a ray segment (BC_AF_DIM 1; in: (o.xyz, t0),
 // (d.xyz, t1); out: vec2 (lo, hi)), as shading's search forms it.
 layout(local_size_x = kLocalSize1D) in;
-layout(std140, set = 0, binding = 0) uniform U { EvalParams ep; };
-layout(std430, set = 0, binding = 1) readonly buffer In { vec4 inputs[]; };
-layout(std430, set = 0, binding = 2) writeonly buffer Out { vec4 outputs[]; };
+layout(std140, set = 0, binding = kEvalBindParams) uniform U { EvalParams ep; };
+layout(std430, set = 0, binding = kEvalBindInputs) readonly buffer In { vec4 inputs[]; };
+layout(std430, set = 0, binding = kEvalBindOutputs) writeonly buffer Out { vec4 outputs[]; };
 #if BC_EVAL_MODE == 4
 #include "common/mvf.glsl"
 #endif
 
 void main() {
   uint i = gl_GlobalInvocationID.x;
-  if (i >= ep.count.x) return;
+  if (i >= ep.count) return;
 #if BC_EVAL_MODE == 0
   vec4 lo = inputs[2 * i], hi = inputs[2 * i + 1];
   vec2 r = bc_f_interval(vec2(lo.x, hi.x), vec2(lo.y, hi.y), vec2(lo.z, hi.z));

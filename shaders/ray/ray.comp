@@ -4,11 +4,11 @@
 // each of the four sample rays is searched in turn. The search itself (the
 // packed-integer depth-first bisection) is in shaders/common/ray_search.glsl.
 layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
-layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
+layout(std140, set = 0, binding = kRayBindParams) uniform U { FrameParams fp; };
 // The camera's fields, read from a storage buffer copy (see FrameParams).
-layout(std430, set = 0, binding = 3) readonly buffer Cam { FrameParams cam; };
-layout(std430, set = 0, binding = 1) writeonly buffer Out { Pixel pixels[]; };
-layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
+layout(std430, set = 0, binding = kRayBindCamera) readonly buffer Cam { FrameParams cam; };
+layout(std430, set = 0, binding = kRayBindPixels) writeonly buffer Out { Pixel pixels[]; };
+layout(std430, set = 0, binding = kRayBindCounters) buffer C { uint counters[]; };
 
 #define BC_RAY_MEAN_VALUE 0  // the baseline keeps natural interval arithmetic
 #define BC_RAY_AFFINE 0
@@ -18,7 +18,7 @@ void main() {
   load_camera();
   uvec2 px = gl_GlobalInvocationID.xy;
   if (px.x >= fp.size.x || px.y >= fp.size.y) return;
-  uint s = fp.size.z;
+  uint s = fp.samples_per_side;
   vec3 rgb = vec3(0.0);
   float hits = 0.0, zmin = uintBitsToFloat(0x7f800000u);
   vec3 nmin = vec3(0.0);
@@ -30,7 +30,7 @@ void main() {
       float t0, t1, t = -1.0;
       if (clip(o, d, t0, t1)) t = search(o, d, t0, t1, 0u);
       if (t < 0.0) {
-        rgb += fp.background.xyz;
+        rgb += fp.background;
         continue;
       }
       vec3 p = o + t * d;

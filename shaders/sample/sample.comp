@@ -4,11 +4,11 @@
 //
 // Theory. Each sample ray o + t d is clipped to the scene box (and to
 // t >= near) as the ray method does, giving [t0, t1]. F is evaluated at
-// N + 1 uniformly spaced points t0 + i (t1 - t0) / N (N = fp.size.w, the
+// N + 1 uniformly spaced points t0 + i (t1 - t0) / N (N = fp.ray_steps, the
 // `samples` knob); the first pair of consecutive samples whose signs differ
 // brackets a root (by the intermediate value theorem, if F is continuous
 // there). The bracket is narrowed by bisection on the sign of F until it is
-// at most depth_tol (fp.tol.x) of its depth, and a last secant step through
+// at most depth_tol (fp.depth_tol) of its depth, and a last secant step through
 // the bracket's ends places the root inside it. The normal is the
 // normalised gradient there, and shading and outputs are the other methods'.
 //
@@ -19,11 +19,11 @@
 // sign information and brackets nothing. Interval methods find the first
 // two; the stress scenes (scenes/stress/) show all of them.
 layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
-layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
+layout(std140, set = 0, binding = kRayBindParams) uniform U { FrameParams fp; };
 // The camera's fields, read from a storage buffer copy (see FrameParams).
-layout(std430, set = 0, binding = 3) readonly buffer Cam { FrameParams cam; };
-layout(std430, set = 0, binding = 1) writeonly buffer Out { Pixel pixels[]; };
-layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
+layout(std430, set = 0, binding = kRayBindCamera) readonly buffer Cam { FrameParams cam; };
+layout(std430, set = 0, binding = kRayBindPixels) writeonly buffer Out { Pixel pixels[]; };
+layout(std430, set = 0, binding = kRayBindCounters) buffer C { uint counters[]; };
 
 #include "common/ray_common.glsl"
 
@@ -42,7 +42,7 @@ bool sign_change(float a, float b) {
 // The root in [ta, tb], where F(ta) = fa and F(tb) = fb change sign.
 float refine_root(vec3 o, vec3 d, float ta, float tb, float fa, float fb) {
   if (fa == 0.0) return ta;
-  for (int i = 0; i < kMaxHalvings && fb != 0.0 && tb - ta > fp.tol.x * abs(tb); ++i) {
+  for (int i = 0; i < kMaxHalvings && fb != 0.0 && tb - ta > fp.depth_tol * abs(tb); ++i) {
     float tm = 0.5 * (ta + tb), fm = f_at(o, d, tm);
     if (isnan(fm)) break;  // the bracket straddles a domain edge: keep what we have
     if (sign_change(fa, fm)) {
@@ -63,7 +63,7 @@ float refine_root(vec3 o, vec3 d, float ta, float tb, float fa, float fb) {
 
 // First root of F along o + t d in [t0, t1] seen by N uniform samples, or -1.
 float sample_search(vec3 o, vec3 d, float t0, float t1) {
-  uint n = fp.size.w;
+  uint n = fp.ray_steps;
   float dt = (t1 - t0) / float(n);
   float ta = t0, fa = f_at(o, d, ta);
   for (uint i = 1u; i <= n; ++i) {
@@ -79,7 +79,7 @@ void main() {
   load_camera();
   uvec2 px = gl_GlobalInvocationID.xy;
   if (px.x >= fp.size.x || px.y >= fp.size.y) return;
-  uint s = fp.size.z;
+  uint s = fp.samples_per_side;
   vec3 rgb = vec3(0.0);
   float hits = 0.0, zmin = uintBitsToFloat(0x7f800000u);
   vec3 nmin = vec3(0.0);
@@ -91,7 +91,7 @@ void main() {
       float t0, t1, t = -1.0;
       if (clip(o, d, t0, t1)) t = sample_search(o, d, t0, t1);
       if (t < 0.0) {
-        rgb += fp.background.xyz;
+        rgb += fp.background;
         continue;
       }
       vec3 p = o + t * d;
