@@ -1,14 +1,28 @@
-// The beam caster's scheduler on the host (`--method beam`).
+// The beam caster's scheduler on the host (`--method beam`). Its parts:
+// beam.cpp (the pipelines and their variants), beam_schedule.cpp (the
+// buffers and the grids of one frame), beam_shading.cpp (shading's passes),
+// beam_work_map.cpp (the per-beam work map).
 #pragma once
+#include <map>
 #include <memory>
 #include <vector>
 
 #include "codegen/glsl.h"
 #include "render/beam_options.h"
+#include "render/gpu_types.h"
 #include "vk/compute.h"
 
 namespace beamcast {
 
+// The casts' pipeline variants (cast.comp's BC_CAST_FORM, BC_CAST_LAST).
+// The enclosure of F over a piece: the natural extension alone, with the
+// mean-value form, or a polynomial's affine form.
+enum class CastForm { Natural = 0, MeanValue = 1, Affine = 2 };
+// Inner grids push children; the last writes the samples.
+enum class CastGrid { Inner = 0, Last = 1 };
+// The probe's (probe.comp's BC_PROBE_HITS_QUEUE): it writes the samples it
+// settles, or, with one sample per pixel, queues their pixels for shading.
+enum class ProbeOutput { Samples = 0, HitsQueue = 1 };
 
 class BeamScheduler {
  public:
@@ -46,33 +60,51 @@ class BeamScheduler {
   void set_options(const BeamOptions& bo);
 
  private:
+  // The image a frame's buffers, layouts and bindings are set up for.
+  struct FrameSize {
+    uint32_t width = 0, height = 0, spp = 1;  // pixels; samples per pixel side
+    uint32_t ws = 0, hs = 0;                  // the sample grid
+    uint32_t tile = 0;                        // first-grid beam side, in samples
+    uint32_t levels = 0;                      // grids
+    uint32_t tiles_x = 0, tiles = 0;          // first-grid tiles per row, in all
+  };
+  // Sizes the buffers and lays out the queue and the work map for `f`.
+  void prepare(const FrameSize& f, bool work_map);
+  void bind(const vk::Buffer& params, const vk::Buffer& pixels, const vk::Buffer& counters);
+  // Whether grid l is probed before it is cast.
+  bool probed(uint32_t l) const;
+  // One grid: its probe (if probed) and its cast, and the next grid's arguments.
+  void record_grid(vk::Recorder& rec, uint32_t l) const;
+  void record_shading(vk::Recorder& rec) const;
+  // A pass turning a queue's count into indirect arguments (args.comp).
+  void record_args(vk::Recorder& rec, const gpu::ArgsPass& ap) const;
+  const vk::Kernel& cast_kernel(uint32_t side, bool last) const;
+  // The work map's cells: per grid, then the probe's (one per sample), then
+  // shading's (two per pixel); sets work_offsets_, returns the cell count.
+  uint64_t lay_out_work_map();
+
   const vk::Context& ctx_;
   BeamOptions opts_;
   double compile_ms_ = 0.0;
   bool from_cache_ = true;
-  // The casts: [mean-value form][last grid] (BC_CAST_MEAN_VALUE, BC_CAST_LAST).
-  std::unique_ptr<vk::Kernel> cast_[2][2];  // [second form][last grid]; with affine_ only [1]
   bool affine_ = false;  // the casts and the search use the affine form (a polynomial formula)
+  std::map<std::pair<CastForm, CastGrid>, std::unique_ptr<vk::Kernel>> cast_;
   std::unique_ptr<vk::Kernel> args_kernel_;
-  // The probe: [1] with one sample per pixel (BC_PROBE_HITS_QUEUE), [0] otherwise.
-  std::unique_ptr<vk::Kernel> probe_[2];
-  // Shading: every pixel (queuing hits from the samples; more than one
-  // sample per pixel only), the hits at the probe's roots (at 1 and 2
-  // samples per pixel side), the march, the interval search.
-  std::unique_ptr<vk::Kernel> shade_pixels_, shade_hits_[2], shade_march_, shade_search_;
-  std::unique_ptr<vk::Kernel> shade_search_refill_;  // one sample per pixel, refilling (needs subgroup ballots)
+  std::map<ProbeOutput, std::unique_ptr<vk::Kernel>> probe_;  // built where the device has subgroup ballots
+  // Shading's passes (shaders/beam/shade_*.comp); the hits pass per samples
+  // per pixel side (1, 2), the refilling search where subgroup ballots allow.
+  std::unique_ptr<vk::Kernel> shade_pixels_, shade_march_, shade_search_, shade_search_refill_;
+  std::map<uint32_t, std::unique_ptr<vk::Kernel>> shade_hits_;
   std::unique_ptr<vk::Buffer> queue_, samples_, covered_, args_;
-  // The work map: one cell per beam of each grid, one per sample for the
-  // probe, then 2 per pixel for shading.
-  std::unique_ptr<vk::Buffer> work_;
-  // The frame the buffers and descriptor sets are set up for.
-  uint32_t levels_ = 0, tiles_ = 0, capacity_ = 0, cast_capacity_ = 0;
-  uint32_t width_ = 0, height_ = 0, spp_ = 1, tile_samples_ = 0;
+  std::unique_ptr<vk::Buffer> work_;  // the work map (a 16-byte stand-in without one)
+
+  FrameSize frame_;
+  gpu::QueueLayout queues_{};
   bool work_recorded_ = false;
-  uint32_t probe_from_ = 0;   // the first probed grid (levels_: none); every later one is too
-  uint32_t refill_lanes_ = 0;  // cast.comp's refill threshold on probed grids (BeamPass::level.w; 0: none)
-  uint32_t probe_limit_ = 0;  // widest beams the device's subgroups let the probe settle (0: none)
-  uint32_t cast_groups_ = 0;  // resolved BeamOptions::cast_groups
+  uint32_t probe_from_ = 0;    // the first probed grid (frame_.levels: none); every later one is too
+  uint32_t refill_lanes_ = 0;  // the refill threshold of the probed grids' casts (0: none)
+  uint32_t probe_limit_ = 0;   // widest beams the device's subgroups let the probe settle (0: none)
+  uint32_t cast_groups_ = 0;   // resolved BeamOptions::cast_groups
   std::vector<uint32_t> work_offsets_;  // per grid, then the probe, then shading
   const vk::Buffer *bound_params_ = nullptr, *bound_pixels_ = nullptr, *bound_counters_ = nullptr;
 };

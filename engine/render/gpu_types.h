@@ -30,7 +30,6 @@ static_assert(sizeof(ArgsPass) == 6 * 4);
 static_assert(sizeof(ShadePixelsPass) == 7 * 4 && sizeof(ShadeHitsPass) == 5 * 4);
 static_assert(sizeof(ShadeMarchPass) == 8 * 4 && sizeof(ShadeSearchPass) == 6 * 4);
 static_assert(sizeof(CastPass) <= 128 && sizeof(ProbePass) <= 128, "push constants: 128 bytes are guaranteed");
-static_assert(sizeof(BeamPass) == 80);
 static_assert(sizeof(EvalParams) == 16);
 static_assert(sizeof(Pixel) == 32);
 // Shading's queue passes run 2D groups (kLocalSide2D^2 invocations each,

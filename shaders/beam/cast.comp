@@ -1,4 +1,4 @@
-// One grid of the beam caster (DESIGN.md §1, the slides' "casting step"):
+// One grid of the beam caster (docs/spec.md §1, the slides' "casting step"):
 // one invocation per beam. A beam is a square of the sample grid, `side`
 // samples wide (a sample is a pixel, or a quarter pixel with 4 beams per
 // pixel), and a depth range; its frustum piece is boxed by the interval
@@ -34,12 +34,7 @@
 //     interval-gradient code would slow every node of their searches).
 // Without a quadratic form a one-pixel beam's piece can pass 20-30 piece
 // lengths in front of the surface, fattening silhouettes and leaving the
-// depth to a long search. Measured at 512^2 (A/B, frames interleaved)
-// against form 1 on the 4-, 2- and 1-px grids and 0 above (the affine
-// form alone): the 2- and 1-px casts' evaluations about half, those casts
-// 2-2.5x faster on Barth and Kummer; with the natural extension, fewer
-// false hits (`bench --suite quick`, 256^2, 1 bpp: Barth 188 -> 4, Kummer
-// 239 -> 33 of 65536 pixels) and no pixel missed.
+// depth to a long search.
 // A beam that found a piece pushes its four 2x2 children into the next
 // grid's queue, each to search from the piece's near end (everything nearer
 // was proven empty for the parent, so for the children). A child's surface
@@ -55,23 +50,20 @@
 #extension GL_KHR_shader_subgroup_vote : require
 #endif
 layout(local_size_x = kLocalSize1D) in;
-layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
+layout(std140, set = 0, binding = kBeamBindParams) uniform U { FrameParams fp; };
 // The camera's fields, read from a storage buffer copy (see FrameParams).
-layout(std430, set = 0, binding = 5) readonly buffer Cam { FrameParams cam; };
-layout(std430, set = 0, binding = 1) buffer Q { uvec2 queue[]; };    // two halves, ping-pong
-layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
-layout(std430, set = 0, binding = 3) buffer S { vec2 samples[]; };   // found piece per sample; x < 0: none
-// Work map (bp.work.x == 1): per grid, one cell per beam of that grid, set
+layout(std430, set = 0, binding = kBeamBindCamera) readonly buffer Cam { FrameParams cam; };
+layout(std430, set = 0, binding = kBeamBindQueue) buffer Q { uvec2 queue[]; };  // QueueLayout's regions
+layout(std430, set = 0, binding = kBeamBindCounters) buffer C { uint counters[]; };
+layout(std430, set = 0, binding = kBeamBindSamples) buffer S { vec2 samples[]; };  // found piece per sample; x < 0: none
+// Work map (pc.work_map == 1): per grid, one cell per beam of that grid, set
 // by that beam alone: its interval evaluations, natural plus mean-value.
-layout(std430, set = 0, binding = 4) writeonly buffer Wk { uint work[]; };
-layout(push_constant) uniform P { BeamPass bp; };
+layout(std430, set = 0, binding = kBeamBindWork) writeonly buffer Wk { uint work[]; };
+layout(push_constant) uniform P { CastPass pc; };
 
-// This invocation's tallies, added to the frame's counters once at its end.
-// (The undecided count had an atomic at the budget check, which no lane
-// takes on the gallery but which still cost at every node (a branch no lane
-// takes is skipped, not free: see the README's Measured): counted here, the
-// casts of the 4- and 2-px grids took 3-5% less time, Barth and Kummer at
-// 512^2, A/B with frames interleaved, the same frames.)
+// This invocation's tallies, added to the frame's counters once at its end
+// (an atomic at the budget check, a branch no lane takes, would still cost
+// at every node).
 uint g_interval_evals = 0u, g_mean_value_evals = 0u, g_undecided = 0u;
 #include "common/camera.glsl"
 #include "common/grid.glsl"
@@ -106,10 +98,9 @@ BeamRays beam_rays(vec2 SX, vec2 SY) {
 // scene box, one axis at a time (so an outer bound): on axis i the
 // coordinates form [a.x + w b.x, a.y + w b.y], which meets [lo, hi] where
 // w b.x <= hi - a.x and w b.y >= lo - a.y, a half-line each. Each bound
-// is rounded outward. Empty (x > y) where the beam misses the box.
-// (Against the box's depth range for every beam: 3-5% fewer evaluations
-// at 512^2 on the five benchmark scenes, none of the pieces beyond the
-// box's exit that the clip in piece_may_hold_surface rejected one by one.)
+// is rounded outward. Empty (x > y) where the beam misses the box. (Tighter
+// than the box's depth range: the clip in piece_may_hold_surface would
+// reject the pieces beyond the box's exit one by one.)
 vec2 beam_box_depths(BeamRays br) {
   vec2 wr = vec2(0.0, IV_INF);
   vec2 A[3] = vec2[3](br.ax, br.ay, br.az), B[3] = vec2[3](br.bx, br.by, br.bz);
@@ -141,8 +132,7 @@ vec2 ray_box(vec2 a, vec2 b, float ma, float mb, vec2 W) {
 
 // What the form needs of the beam alone, set once per beam (start_beam):
 // lavapipe runs a loop's whole body at every step, so per-beam work left in
-// the search costs at every node (hoisted, the casts of the 4-, 2- and
-// 1-px grids took 8-10% less time: Kummer, Barth at 512^2, same frames).
+// the search costs at every node.
 struct BeamCentre {
   BeamRays mr;  // the rays through the rectangle's centre (m_sx, m_sy): point intervals (form 1)
   float hx, hy;  // half-widths of the rectangle: SX - m_sx and SY - m_sy lie in [-h, h]
@@ -205,10 +195,8 @@ AF af_coord(float e, float f, float l0, float l1, BeamCentre c, float mw, float 
 //
 // Deferred rounding for the beam's own arithmetic (as the generated
 // evaluators do, engine/codegen/interval_emit.cpp): end points in float,
-// widened once by a bound on their rounding error. Per node of every
-// search this replaced 16 interval products and sums, each rounded
-// outward: on top of the deferred evaluators, frames 1.5-3.5% faster
-// (512^2: Barth 33.9 -> 33.4 ms, Kummer 32.3 -> 31.2; one A/B run).
+// widened once by a bound on their rounding error, where interval
+// products and sums would each round outward, 16 of them per node.
 //
 // The magnitude of the interval dot product of three terms (px, py, pz:
 // each term's enclosure, its end points products in float): 3 products
@@ -237,10 +225,7 @@ vec2 prod_i(vec2 a, vec2 b) {
 // in g: F(q) is within F(p)'s point bound and sum |g_i| width(T_i). The
 // point bound is a float evaluation and its rounding error (a polynomial:
 // one float op and one magnitude op per node where the interval evaluation
-// on T took 2-9): measured at 512^2 in a slow spell of the machine, one A/B
-// run, the casts of the 4-, 2- and 1-px grids took 4% less time (Barth
-// 26.1 -> 25.1 ms, Kummer 22.9 -> 22.1), Kummer's search pass 7.5 -> 6.6.
-// (Exact widening keeps the per-op reference: F over T.)
+// on T takes 2-9). (Exact widening keeps the per-op reference: F over T.)
 vec2 mean_value_in_beam(vec2 W, BeamRays br, BeamCentre c, IG g, vec2 X0, vec2 Y0, vec2 Z0) {
   // An unbounded derivative: no form (and no 0 * inf in the products below).
   if (!(max(max(iv_mag(g.x), iv_mag(g.y)), iv_mag(g.z)) < IV_INF)) return IV_ENTIRE;
@@ -297,11 +282,8 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
   // It is intersected with the natural extension over the clipped box: on
   // wide pieces a high power of a form whose range is wide (the heart's
   // cube) leaves a remainder far wider than the interval power, and there
-  // the natural extension rejects what the form keeps. Measured at 512^2
-  // (A/B, frames interleaved) against the form alone: the heart 24 -> 21.5
-  // ms with a third fewer evaluations (128^2: 5.0 -> 3.7 ms, half), Barth
-  // 2-3% slower, Kummer and the torus level. (Counted as an interval and
-  // a mean-value evaluation, as form 1's two are.)
+  // the natural extension rejects what the form keeps. (Counted as an
+  // interval and a mean-value evaluation, as form 1's two are.)
   g_mean_value_evals++;
   float mw = 0.5 * (W.x + W.y), hw = iv_radius(W, mw);
   vec3 e = g_eye, f = g_forward, l0 = g_lat0, l1 = g_lat1;
@@ -318,12 +300,10 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
   // (Taking the natural answer on pieces that cross the box's faces fattened
   // silhouettes near them by several pixels, e.g. above the torus's rim, 0.1
   // below its box's top.) lavapipe runs both sides of a branch whatever the
-  // lanes take (a mean-value form compiled in but never taken made the casts
-  // 3-4x slower), so a separate natural evaluation on the clipped box first
-  // saved nothing and cost one evaluation per node: without it the casts of
-  // the 4-, 2- and 1-px grids take ~10% less time (Kummer, Barth at 512^2,
-  // the same frames bit for bit). (Each evaluator call is inlined: one call
-  // site each keeps lavapipe's pipeline compile short.)
+  // lanes take, so a separate natural evaluation on the clipped box first
+  // would save nothing and cost one evaluation per node. (Each evaluator
+  // call is inlined: one call site each keeps lavapipe's pipeline compile
+  // short.)
   g_mean_value_evals++;
   IG g = bc_f_interval_gradient(X0, Y0, Z0);
   // bc_empty: F is undefined on the whole box (some node's argument lies
@@ -339,13 +319,9 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
 // How much longer each segment of a child's search is than the last. A
 // long segment's piece is a long sliver, slanted in the world, whose box is
 // wide on every axis: near the surface it keeps 0 and its tree descends
-// node by node, where shorter segments are rejected whole. Measured at
-// 512^2 against doubling (frames interleaved): interval evaluations 5.6%
-// fewer on Barth, 2% on Kummer and tangle (blobs 3% more), point
-// evaluations 2-4% fewer, frames 0-11% faster; and fewer false hits (Barth
-// 209 -> 188, Kummer 263 -> 239 at 256^2, 1 bpp), no pixel missed, depth and
-// normal errors level (`beamcast bench --suite quick`). 1.5 and 1.125 took
-// more evaluations.
+// node by node, where shorter segments are rejected whole. A quarter
+// longer takes fewer evaluations and false hits than doubling, 1.5 or
+// 1.125.
 const float kSegmentGrowth = 1.25;
 
 // One beam: its cell, rectangle, rays and width, and the state of its
@@ -356,7 +332,7 @@ struct Beam {
   BeamRays br;
   BeamCentre centre;  // mean-value grids only
   float slope, w1, lo, seg_len, span;
-  float prec;  // this grid's precision-limit factor (fp.fine_precision on the last grid, fp.coarse_precision above)
+  float prec;  // this grid's precision-limit factor (fine on one-sample beams, coarse above)
   uint index, n, iter, evals0;  // index in this grid; evals0: the invocation's evaluation count when it started
   vec2 piece;
 };
@@ -366,14 +342,14 @@ Beam start_beam(uint i) {
   Beam b;
   b.index = i;
   float w_start = fp.near;  // near
-  if (bp.level.z == 1u) {
-    b.cell = grid_xy(i, bp.queue.w);
+  if (pc.first_grid == 1u) {
+    b.cell = grid_xy(i, pc.tiles_per_row);
   } else {
-    uvec2 q = queue[bp.queue.x + i];
+    uvec2 q = queue[pc.in_queue + i];
     b.cell = uvec2(q.x & 0xffffu, q.x >> 16);
     w_start = uintBitsToFloat(q.y);
   }
-  uint side = bp.level.y;
+  uint side = pc.side;
   // The beam's rectangle in normalised coordinates, rounded outward so it
   // holds every sample ray of its pixels.
   float spp = float(fp.samples_per_side);  // samples per pixel side
@@ -393,8 +369,8 @@ Beam start_beam(uint i) {
   // First segment: the whole range on the first grid; for a child, its
   // parent's piece (its parent, a grid wider than one sample, stops at
   // precision fp.coarse_precision of its width, twice the child's).
-  b.seg_len = bp.level.z == 1u ? b.w1 - w0 : 2.0 * fp.coarse_precision * (fp.ortho != 0u ? b.slope : b.slope * max(w0, 0.0));
-  b.prec = bp.level.y > 1u ? fp.coarse_precision : fp.fine_precision;
+  b.seg_len = pc.first_grid == 1u ? b.w1 - w0 : 2.0 * fp.coarse_precision * (fp.ortho != 0u ? b.slope : b.slope * max(w0, 0.0));
+  b.prec = pc.side > 1u ? fp.coarse_precision : fp.fine_precision;
   b.lo = w0;
   b.span = min(b.seg_len, b.w1 - w0);
   b.n = 1u;
@@ -440,31 +416,30 @@ bool search_step(inout Beam b) {
 // A finished beam: its work-map cell, then its samples (last grid) or its
 // children pushed together into the next grid's queue.
 void finish_beam(Beam b) {
-  if (bp.work.x == 1u) work[bp.work.y + b.cell.y * bp.work.z + b.cell.x] = g_interval_evals + g_mean_value_evals - b.evals0;
+  if (pc.work_map == 1u) work[pc.work_offset + b.cell.y * pc.work_row + b.cell.x] = g_interval_evals + g_mean_value_evals - b.evals0;
 #if BC_CAST_LAST
   // One sample per pixel: the beam's entry in shading's march queue, at its
   // own index, so the march and search passes meet the pixels in this
   // grid's (spatially coherent) order, not in the order the beams finished
-  // (with refills, see main: the shading search pass took 0.4-0.8 ms longer,
-  // Barth 512^2); ~0u for a background beam (the march pass skips it).
-  uint pixel = b.cell.y * bp.grid.y + b.cell.x;
-  if (bp.work.w != 0u) queue[bp.work.w + bp.grid.y * bp.grid.z + b.index] = uvec2(b.piece.x < 0.0 ? ~0u : pixel, 0u);
+  // (with refills, see main); ~0u for a background beam (the march pass
+  // skips it).
+  uint pixel = b.cell.y * pc.grid_size.x + b.cell.x;
+  if (pc.march_queue != 0u) queue[pc.march_queue + b.index] = uvec2(b.piece.x < 0.0 ? ~0u : pixel, 0u);
   if (b.piece.x >= 0.0) samples[pixel] = b.piece;
 #else
   if (b.piece.x < 0.0) return;  // background
   // Push the children that lie in the image, together, in row order:
   // (x, y), then (x + 1, y) and (x, y + 1) where they lie in it, then
-  // (x + 1, y + 1). Straight-line stores: the loop over the children into
-  // a local array took Barth's 2-px cast (refilling: a finish at every
-  // refill) 0.5-0.8 ms longer at 512^2 (A/B, the same frames).
+  // (x + 1, y + 1). Straight-line stores: a loop over the children into a
+  // local array would cost at every refill (a finish runs at each).
   // The queue holds every cell of the next grid, and each cell has one
   // parent, so a push always finds room; one past the capacity would not be
   // stored, and the next grid's argument pass counts it (args.comp).
-  uint child_side = bp.level.y / 2u;
+  uint child_side = pc.side / 2u;
   uvec2 k0 = 2u * b.cell;
-  bool ex = (k0.x + 1u) * child_side < bp.grid.y, ey = (k0.y + 1u) * child_side < bp.grid.z;
-  uint base = atomicAdd(counters[kCounterQueue + bp.level.x + 1u], (ex ? 2u : 1u) * (ey ? 2u : 1u));
-  uint at = bp.queue.y + base, end = bp.queue.y + bp.queue.z, start = floatBitsToUint(b.piece.x);
+  bool ex = (k0.x + 1u) * child_side < pc.grid_size.x, ey = (k0.y + 1u) * child_side < pc.grid_size.y;
+  uint base = atomicAdd(counters[kCounterQueue + pc.level + 1u], (ex ? 2u : 1u) * (ey ? 2u : 1u));
+  uint at = pc.out_queue + base, end = pc.out_queue + pc.out_capacity, start = floatBitsToUint(b.piece.x);
   uint at2 = at + (ex ? 2u : 1u);  // where (x, y + 1) goes
   if (at < end) queue[at] = uvec2(k0.x | (k0.y << 16), start);
   if (ex && at + 1u < end) queue[at + 1u] = uvec2((k0.x + 1u) | (k0.y << 16), start);
@@ -477,31 +452,29 @@ void finish_beam(Beam b) {
 // than beams (BeamOptions::cast_groups, see beam.cpp). Invocation j casts
 // beams j, j + L, j + 2L, ... (L invocations in all) one after another, so
 // the lanes of a subgroup each sum the lengths of many searches and finish
-// closer together than with one search each (measured on lavapipe: with one
-// beam per invocation half of the lanes' steps were idle; casting many per
-// invocation made Kummer's and Barth's small grids 5-15% faster). (Taking the
-// next beam from an atomic counter instead balanced better but lost a few
-// beams per frame on lavapipe: an atomic inside this loop.)
+// closer together than with one search each (with one beam per invocation
+// half of the lanes' steps idle). (Taking the next beam from an atomic
+// counter instead balanced better but lost a few beams per frame on
+// lavapipe: an atomic inside this loop.)
 // Refills (BC_CAST_REFILL, where the device has subgroup ballots): a lane
 // whose search is over waits for the subgroup only until no more than
-// bp.level.w lanes still search; then every idle lane starts its next beam
-// and the subgroup steps on. (bp.level.w = 0: each lane waits for the
-// subgroup's longest search.) The host refills on the grids the probe ran
-// on, whose beams are the ones it could not settle, with the most uneven
-// searches: there 45% of the lanes' steps were idle without refills, 19%
-// with them (Barth's 1-px grid). Start and finish run at every refill, so
-// refilling at every finished search was no faster than waiting. Which beam
+// pc.refill_lanes lanes still search; then every idle lane starts its next
+// beam and the subgroup steps on (0: each lane waits for the subgroup's
+// longest search). The host refills on the grids the probe ran on, whose
+// beams are the ones it could not settle, with the most uneven searches.
+// Start and finish run at every refill, so refilling at every finished
+// search is no faster than waiting. Which beam
 // a lane takes next does not depend on the other lanes, so the frame does
 // not either (nor on whether the subgroup's lanes run together).
 void main() {
   load_camera();
   g_lat0 = (fp.half_height * fp.aspect) * g_right;
   g_lat1 = fp.half_height * g_up;
-  uint count = bp.level.z == 1u ? bp.grid.x : min(counters[bp.slots.x], bp.grid.w);
+  uint count = pc.first_grid == 1u ? pc.tile_count : min(counters[pc.count_slot], pc.in_capacity);
   uint lanes = gl_NumWorkGroups.x * gl_WorkGroupSize.x;
   // The first grid's beam count, in its slot like every later grid's (the
   // march pass reads the last grid's: with 1-px tiles the first grid is it).
-  if (bp.level.z == 1u && gl_GlobalInvocationID.x == 0u) counters[kCounterQueue] = count;
+  if (pc.first_grid == 1u && gl_GlobalInvocationID.x == 0u) counters[kCounterQueue] = count;
 #if BC_CAST_REFILL
   uint i = gl_GlobalInvocationID.x;
   bool live = false, fin = false;
@@ -516,7 +489,7 @@ void main() {
     if (live) {
       for (;;) {
         fin = search_step(b);
-        if (fin || subgroupBallotBitCount(subgroupBallot(true)) <= bp.level.w) break;
+        if (fin || subgroupBallotBitCount(subgroupBallot(true)) <= pc.refill_lanes) break;
       }
     }
     if (fin) {
@@ -534,7 +507,7 @@ void main() {
 #endif
   if (g_interval_evals > 0u) {
     atomicAdd(counters[kCounterIntervalEvals], g_interval_evals);
-    atomicAdd(counters[kCounterLevelEvals + bp.level.x], g_interval_evals);
+    atomicAdd(counters[kCounterLevelEvals + pc.level], g_interval_evals);
   }
   if (g_mean_value_evals > 0u) atomicAdd(counters[kCounterMeanValueEvals], g_mean_value_evals);
   if (g_undecided > 0u) atomicAdd(counters[kCounterUndecided], g_undecided);

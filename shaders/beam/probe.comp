@@ -1,4 +1,4 @@
-// The centre-ray probe (a shortcut into DESIGN.md §1's last step), run on
+// The centre-ray probe (a shortcut into docs/spec.md §1's last step), run on
 // the queue of a grid of small beams (BeamOptions::probe_side samples wide
 // at most, and no more samples than a subgroup has lanes) before that grid
 // is cast. A sign change of F along a sample's centre ray proves a
@@ -23,16 +23,16 @@
 #extension GL_KHR_shader_subgroup_vote : require
 #extension GL_KHR_shader_subgroup_ballot : require
 layout(local_size_x = kLocalSize1D) in;
-layout(std140, set = 0, binding = 0) uniform U { FrameParams fp; };
-layout(std430, set = 0, binding = 1) buffer Q { uvec2 queue[]; };  // in: bp.queue.x; to cast: bp.queue.y
-layout(std430, set = 0, binding = 2) buffer C { uint counters[]; };
-layout(std430, set = 0, binding = 3) writeonly buffer S { vec2 samples[]; };  // (t, -1): a root found
-// Work map (bp.work.x == 1): the probe's point evaluations, one cell per
+layout(std140, set = 0, binding = kBeamBindParams) uniform U { FrameParams fp; };
+layout(std430, set = 0, binding = kBeamBindQueue) buffer Q { uvec2 queue[]; };  // in: pc.in_queue; to cast: pc.cast_queue
+layout(std430, set = 0, binding = kBeamBindCounters) buffer C { uint counters[]; };
+layout(std430, set = 0, binding = kBeamBindSamples) writeonly buffer S { vec2 samples[]; };  // (t, -1): a root found
+// Work map (pc.work_map == 1): the probe's point evaluations, one cell per
 // sample, summed over the grids that probed it.
-layout(std430, set = 0, binding = 4) buffer Wk { uint work[]; };
+layout(std430, set = 0, binding = kBeamBindWork) buffer Wk { uint work[]; };
 // The camera's fields, read from a storage buffer copy (see FrameParams).
-layout(std430, set = 0, binding = 5) readonly buffer Cam { FrameParams cam; };
-layout(push_constant) uniform P { BeamPass bp; };
+layout(std430, set = 0, binding = kBeamBindCamera) readonly buffer Cam { FrameParams cam; };
+layout(push_constant) uniform P { ProbePass pc; };
 
 #include "common/ray_common.glsl"
 
@@ -68,13 +68,13 @@ void main() {
   load_camera();
   // Invocation j: sample j % side^2 (row-major) of queued beam j / side^2,
   // by shifts and masks (side is a power of two: see common/grid.glsl).
-  uint side = bp.level.y, per_beam = side * side, j = gl_GlobalInvocationID.x;
+  uint side = pc.side, per_beam = side * side, j = gl_GlobalInvocationID.x;
   uint log_side = uint(findMSB(side)), sub = j & (per_beam - 1u), beam = j >> (2u * log_side);
   bool first = sub == 0u;
-  bool valid = beam < min(counters[bp.slots.x], bp.grid.w);
-  uvec2 q = valid ? queue[bp.queue.x + beam] : uvec2(0u);
+  bool valid = beam < min(counters[pc.count_slot], pc.in_capacity);
+  uvec2 q = valid ? queue[pc.in_queue + beam] : uvec2(0u);
   uvec2 cell = uvec2(q.x & 0xffffu, q.x >> 16) * side + uvec2(sub & (side - 1u), sub >> log_side);
-  bool inside = valid && cell.x < bp.grid.y && cell.y < bp.grid.z;  // past the image's edge: nothing to do
+  bool inside = valid && cell.x < pc.grid_size.x && cell.y < pc.grid_size.y;  // past the image's edge: nothing to do
   float w0 = max(uintBitsToFloat(q.y), g_depths.x);
   vec3 o, d;
   vec4 br;
@@ -82,9 +82,8 @@ void main() {
   // Whether every sample of the beam found a root: one ballot, as a beam's
   // samples are consecutive lanes of one subgroup (the host probes beams of
   // at most a subgroup's lanes, a power of two, so they never straddle
-  // two). Measured against counting in shared memory between two barriers,
-  // the 2-px probe took 25-30% less time (torus 11.8 -> 8.5 ms, Kummer
-  // 8.2 -> 6.0, 512^2, the same frames). Vulkan does not promise that a
+  // two), cheaper than counting in shared memory between two barriers.
+  // Vulkan does not promise that a
   // subgroup holds consecutive invocations in order; where one does not
   // (every lane's j minus its lane index differs), no beam is settled: all
   // are cast, as without the probe.
@@ -100,30 +99,29 @@ void main() {
   float root = settled && inside ? refine_sign_change(o, d, br.x, br.y, br.z, br.w) : -1.0;
 #if BC_PROBE_HITS_QUEUE
   // One sample per pixel (its own pipeline): the settled pixels go to
-  // shading's hits queue at bp.work.w (see BeamScheduler::record) with
+  // shading's hits queue at pc.hits_queue (see BeamScheduler::record) with
   // their root, so no pass reads their samples, which are not written, and
   // the queue's count is the number of samples settled; one atomic per
   // subgroup. The queue holds a pixel each (the sample grid's cells) and
   // each is settled once; an entry past that would not be stored, and the
-  // hits pass's argument pass counts it. (The pipeline without the other
-  // mode's stores and counter: the probes 0.4-0.5 ms faster, Barth and
-  // Kummer at 512^2, the same frames.)
+  // hits pass's argument pass counts it. (A pipeline per mode: neither runs
+  // the other's stores and counter.)
   uvec4 to_hits = subgroupBallot(settled && inside);
   uint n_hits = subgroupBallotBitCount(to_hits), hits0 = 0u;
   if (subgroupElect() && n_hits > 0u) hits0 = atomicAdd(counters[kCounterQueue + kHitsSlot], n_hits);
   hits0 = subgroupBroadcastFirst(hits0);
   uint at_hits = hits0 + subgroupBallotExclusiveBitCount(to_hits);
-  if (settled && inside && at_hits < bp.grid.y * bp.grid.z)
-    queue[bp.work.w + at_hits] = uvec2(cell.y * bp.grid.y + cell.x, floatBitsToUint(root));
+  if (settled && inside && at_hits < pc.grid_size.x * pc.grid_size.y)
+    queue[pc.hits_queue + at_hits] = uvec2(cell.y * pc.grid_size.x + cell.x, floatBitsToUint(root));
 #else
-  if (settled && inside) samples[cell.y * bp.grid.y + cell.x] = vec2(root, -1.0);
+  if (settled && inside) samples[cell.y * pc.grid_size.x + cell.x] = vec2(root, -1.0);
 #endif
   flush_counters();
-  if (inside && bp.work.x == 1u) work[bp.work.y + cell.y * bp.grid.y + cell.x] += g_point_evals;
+  if (inside && pc.work_map == 1u) work[pc.work_offset + cell.y * pc.grid_size.x + cell.x] += g_point_evals;
   if (settled) {
 #if !BC_PROBE_HITS_QUEUE
     uvec2 origin = uvec2(q.x & 0xffffu, q.x >> 16) * side;
-    uvec2 n = min(uvec2(side), uvec2(bp.grid.y, bp.grid.z) - origin);  // its samples inside the image
+    uvec2 n = min(uvec2(side), pc.grid_size - origin);  // its samples inside the image
     if (first) atomicAdd(counters[kCounterProbeResolved], n.x * n.y);
 #endif
     return;
@@ -132,6 +130,6 @@ void main() {
   // The cast queue holds every cell of this grid, and each is queued once,
   // so it is never full; an entry past the capacity would not be stored,
   // and the cast's argument pass counts it (args.comp).
-  uint slot = atomicAdd(counters[bp.slots.y], 1u);
-  if (slot < bp.queue.z) queue[bp.queue.y + slot] = q;
+  uint slot = atomicAdd(counters[pc.cast_slot], 1u);
+  if (slot < pc.cast_capacity) queue[pc.cast_queue + slot] = q;
 }

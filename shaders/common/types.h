@@ -121,11 +121,6 @@ struct FrameParams {
   float probe_steps;       // the probe's steps past its beam's parent piece
 };
 
-// Push constants of one beam-casting pass (shaders/beam/cast.comp, args.comp).
-struct BeamPass {
-  uvec4 level, queue, grid, work, slots;
-};
-
 // Push constants, one struct per pass, all scalars (and uvec2 at 8-byte
 // offsets) so std430 and C++ agree; at most 128 bytes (gpu_types.h).
 // Queue offsets are in entries of the queue buffer (QueueLayout), counter

@@ -1,0 +1,70 @@
+// The interval search with one sample per pixel (shade_common.glsl): the
+// searches of shade_search.comp (the window, then on to the box's far
+// side), each pixel's a state its lane steps (RaySearch,
+// shaders/common/ray_search.glsl), in persistent invocations that refill as
+// the casts do (cast.comp's main): once at most pc.refill_lanes lanes still
+// search, the idle ones take their next pixel or go on to their far search.
+// Searches differ in length by tens of nodes, and most go on to the far
+// search: with one invocation per pixel, most of the lanes' steps idle.
+#extension GL_KHR_shader_subgroup_ballot : require
+#extension GL_KHR_shader_subgroup_vote : require
+layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
+layout(push_constant) uniform P { ShadeSearchPass pc; };
+#include "beam/shade_common.glsl"
+
+void main() {
+  load_camera();
+  uint count = min(counters[pc.count_slot], pc.in_capacity);
+  uint lanes = gl_NumWorkGroups.x * (kLocalSide2D * kLocalSide2D);
+  uint i = gl_WorkGroupID.x * (kLocalSide2D * kLocalSide2D) + gl_LocalInvocationIndex;
+  bool live = false, fin = false;
+  RaySearch srch;
+  uvec2 px = uvec2(0u);
+  vec2 piece = vec2(0.0);
+  float c = 0.0, t1 = 0.0;
+  bool far = false;
+  uint iv0 = 0u, pt0 = 0u;  // this invocation's evaluation counts when the pixel started
+  for (;;) {
+    if (!live && i < count) {
+      uint pixel = queue[pc.in_queue + i].x;
+      i += lanes;
+      px = grid_xy(pixel, fp.size.x);
+      piece = samples[pixel];
+      vec3 o, d;
+      make_ray(vec2(px) + 0.5, o, d);
+      float a;
+      piece_window(o, d, piece, a, c, t1);  // not empty: the march pass queued the pixel
+      srch = search_begin(o, d, a, c, start_level(c - a, piece.y - piece.x, kWindowFirstSegment));
+      far = false;
+      iv0 = g_interval_evals;
+      pt0 = g_point_evals;
+      live = true;
+    }
+    if (subgroupAll(!live)) break;
+    if (live) {
+      for (;;) {
+        fin = search_step(srch);
+        if (fin || subgroupBallotBitCount(subgroupBallot(true)) <= pc.refill_lanes) break;
+      }
+    }
+    if (fin) {
+      fin = false;
+      float t = search_end(srch);
+      if (t < 0.0 && !far && c < t1) {  // nothing in the window: on to the far side
+        srch = search_begin(srch.o, srch.d, c, t1, start_level(t1 - c, piece.y - piece.x, kFarFirstSegment));
+        far = true;
+        continue;
+      }
+      Acc acc = no_samples();
+      shade_sample(srch.o, srch.d, piece, t, acc);
+      write_pixel(px, vec4(acc.rgb, acc.hits), vec4(acc.zmin, acc.nmin));
+      if (pc.work_map == 1u) {
+        uint k = pc.work_offset + px.y * fp.size.x + px.x;
+        work[k] += g_interval_evals - iv0;
+        work[k + fp.size.x * fp.size.y] += g_point_evals - pt0;
+      }
+      live = false;
+    }
+  }
+  flush_counters();
+}
