@@ -17,7 +17,7 @@ namespace beamcast {
 // The casts' pipeline variants (cast.comp's BC_CAST_FORM, BC_CAST_LAST).
 // The enclosure of F over a piece: the natural extension alone, with the
 // mean-value form, or a polynomial's affine form.
-enum class CastForm { Natural = 0, MeanValue = 1, Affine = 2 };
+enum class CastForm { Natural = BC_CAST_FORM_NATURAL, MeanValue = BC_CAST_FORM_MEAN_VALUE, Affine = BC_CAST_FORM_AFFINE };
 // Inner grids push children; the last writes the samples.
 enum class CastGrid { Inner = 0, Last = 1 };
 // The probe's (probe.comp's BC_PROBE_HITS_QUEUE): it writes the samples it

@@ -21,16 +21,16 @@
 // probe's steps.)
 // The root containment test's enclosure of F over a piece (BC_CAST_FORM,
 // the host's choice per pipeline):
-//  2: polynomial formulas, every grid: the affine form of F in the beam's
+//  affine: polynomial formulas, every grid: the affine form of F in the beam's
 //     own coordinates (depth, x and y across the beam; af_coord below,
 //     shaders/lib/affine.glsl), whose excess shrinks with the square of the
 //     piece, from one pass over the formula, intersected with the natural
 //     extension (see piece_may_hold_surface);
-//  1: other formulas, beams up to BeamOptions::mean_value_max_side samples
+//  mean-value: other formulas, beams up to BeamOptions::mean_value_max_side samples
 //     wide: the natural extension, and where it keeps 0 the mean-value form
 //     (see mean_value_in_beam), whose excess also shrinks with the square of
 //     the piece but needs an interval gradient;
-//  0: other formulas, wider beams: the natural extension alone (the inlined
+//  natural: other formulas, wider beams: the natural extension alone (the inlined
 //     interval-gradient code would slow every node of their searches).
 // Without a quadratic form a one-pixel beam's piece can pass 20-30 piece
 // lengths in front of the surface, fattening silhouettes and leaving the
@@ -134,16 +134,16 @@ vec2 ray_box(vec2 a, vec2 b, float ma, float mb, vec2 W) {
 // lavapipe runs a loop's whole body at every step, so per-beam work left in
 // the search costs at every node.
 struct BeamCentre {
-  BeamRays mr;  // the rays through the rectangle's centre (m_sx, m_sy): point intervals (form 1)
+  BeamRays mr;  // the rays through the rectangle's centre (m_sx, m_sy): point intervals (mean-value form)
   float hx, hy;  // half-widths of the rectangle: SX - m_sx and SY - m_sy lie in [-h, h]
   vec2 m;  // (m_sx, m_sy)
 };
 
-#if BC_CAST_FORM != 0
+#if BC_CAST_FORM != BC_CAST_FORM_NATURAL
 BeamCentre beam_centre(vec2 SX, vec2 SY) {
   vec2 m = vec2(0.5 * (SX.x + SX.y), 0.5 * (SY.x + SY.y));
   vec2 dx = i_sub(SX, vec2(m.x)), dy = i_sub(SY, vec2(m.y));
-#if BC_CAST_FORM == 1
+#if BC_CAST_FORM == BC_CAST_FORM_MEAN_VALUE
   BeamRays mr = beam_rays(vec2(m.x), vec2(m.y));
 #else
   BeamRays mr;
@@ -152,7 +152,7 @@ BeamCentre beam_centre(vec2 SX, vec2 SY) {
 }
 #endif
 
-#if BC_CAST_FORM == 2
+#if BC_CAST_FORM == BC_CAST_FORM_AFFINE
 // One world coordinate of the piece as an affine form in the symbols
 // (depth, sx, sy): w = mw + hw e0, sx = m.x + hx e1, sy = m.y + hy e2. e, f,
 // l0, l1: that coordinate of the eye, the forward axis and the two lateral
@@ -177,7 +177,7 @@ AF af_coord(float e, float f, float l0, float l1, BeamCentre c, float mw, float 
 }
 #endif
 
-#if BC_CAST_FORM == 1
+#if BC_CAST_FORM == BC_CAST_FORM_MEAN_VALUE
 // The mean-value form of G = F o P^-1 in the beam's own coordinates: with
 // grad F over the piece's world box, G's partial derivatives are
 // dG/dw = grad F . B, dG/dsx = grad F . (k*a*r) w (orthographic: without w),
@@ -267,7 +267,7 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
   W.x = max(W.x, 0.0);  // depths are >= near >= 0 (W.x is rounded down from one)
   vec2 X = ray_box(br.ax, br.bx, br.ma.x, br.mb.x, W), Y = ray_box(br.ay, br.by, br.ma.y, br.mb.y, W),
        Z = ray_box(br.az, br.bz, br.ma.z, br.mb.z, W);
-#if BC_CAST_FORM == 1
+#if BC_CAST_FORM == BC_CAST_FORM_MEAN_VALUE
   vec2 X0 = X, Y0 = Y, Z0 = Z;  // the whole piece's box, for the mean-value form
 #endif
   // Clip to the scene box: points outside are never surface.
@@ -276,14 +276,14 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
   Z = vec2(max(Z.x, fp.box_lo.z), min(Z.y, fp.box_hi.z));
   if (X.x > X.y || Y.x > Y.y || Z.x > Z.y) return false;
   g_interval_evals++;
-#if BC_CAST_FORM == 2
+#if BC_CAST_FORM == BC_CAST_FORM_AFFINE
   // The affine form bounds F over the whole piece, not only its part inside
   // the scene box: a piece that excludes 0 everywhere excludes it there too.
   // It is intersected with the natural extension over the clipped box: on
   // wide pieces a high power of a form whose range is wide (the heart's
   // cube) leaves a remainder far wider than the interval power, and there
   // the natural extension rejects what the form keeps. (Counted as an
-  // interval and a mean-value evaluation, as form 1's two are.)
+  // interval and a mean-value evaluation, as the mean-value form's two are.)
   g_mean_value_evals++;
   float mw = 0.5 * (W.x + W.y), hw = iv_radius(W, mw);
   vec3 e = g_eye, f = g_forward, l0 = g_lat0, l1 = g_lat1;
@@ -291,7 +291,7 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
                                     af_coord(e.z, f.z, l0.z, l1.z, c, mw, hw)));
   vec2 nat = bc_f_interval(X, Y, Z);
   range = vec2(max(range.x, nat.x), min(range.y, nat.y));
-#elif BC_CAST_FORM == 1
+#elif BC_CAST_FORM == BC_CAST_FORM_MEAN_VALUE
   // The natural extension over the whole piece's box is the interval
   // gradient's value part, then the mean-value form in the beam's
   // coordinates confirms. The form bounds G over the whole piece, so its
@@ -360,7 +360,7 @@ Beam start_beam(uint i) {
   // Its width at depth w: w * slope (perspective) or slope (orthographic).
   b.slope = max((b.SX.y - b.SX.x) * fp.half_height * fp.aspect, (b.SY.y - b.SY.x) * fp.half_height);
   b.br = beam_rays(b.SX, b.SY);
-#if BC_CAST_FORM != 0
+#if BC_CAST_FORM != BC_CAST_FORM_NATURAL
   b.centre = beam_centre(b.SX, b.SY);
 #endif
   vec2 wb = beam_box_depths(b.br);

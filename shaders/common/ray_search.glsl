@@ -1,5 +1,5 @@
 // Centre-ray search, shared by `--method ray` (shaders/ray/ray.comp) and the
-// beam caster's last level (shaders/beam/shade.comp). Expects `fp`
+// beam caster's last level (shaders/beam/shade_common.glsl). Expects `fp`
 // (FrameParams) and `counters` declared by the including pass.
 //
 // Theory. A ray o + t*d is clipped to the scene box and to t >= near, giving
@@ -79,12 +79,9 @@ vec2 f_on_segment(vec3 o, vec3 d, vec2 t) {
 
 // The depth-first search of one segment, as a state a caller can step
 // (search() runs it to the end; the beam caster's search pass interleaves
-// many, see shaders/beam/shade.comp). Over: `refine` (a bracket of a sign
+// many, see shaders/beam/shade_common.glsl). Over: `refine` (a bracket of a sign
 // change to refine after the loop: inside it, lavapipe ran both
 // refinements' code at every node) or `found` (a candidate, or -1).
-// Measured with shading's search pass and march (512^2, the same frames):
-// refining after the loop took Kummer 6.6 -> 5.6 and 1.1 -> 0.8 ms, Barth
-// 7.6 -> 6.6 and 1.1 -> 0.9 ms.
 struct RaySearch {
   vec3 o, d;
   float t0, span;

@@ -71,6 +71,12 @@ BC_CONST kCounterLevelEvals = kCounterQueue + kMaxBeamLevels;  // + level: inter
 // + level: beams of a probed grid that the probe could not settle (then cast)
 BC_CONST kCounterProbeCast = kCounterLevelEvals + kMaxBeamLevels;
 BC_CONST kCounterCount = kCounterProbeCast + kMaxBeamLevels;
+// The casts' enclosures of F over a piece (shaders/beam/cast.comp's
+// BC_CAST_FORM; the host's CastForm): macros, so the GLSL preprocessor
+// picks the code by them.
+#define BC_CAST_FORM_NATURAL 0     // the natural interval extension
+#define BC_CAST_FORM_MEAN_VALUE 1  // confirmed by the mean-value form
+#define BC_CAST_FORM_AFFINE 2      // a polynomial's affine form
 // Widest beams the centre-ray probe handles (the device's subgroups may allow
 // fewer: a beam's samples must fit one subgroup, see beam.cpp).
 BC_CONST kMaxProbeSide = 8;

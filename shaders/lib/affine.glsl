@@ -115,10 +115,8 @@ float af_pow_f(float v, int n) {
 // xi between c and x, so |xi| <= M = |c| + R with |x - c| <= R = |s|_1 + r:
 // the remainder within q = n (n-1)/2 M^(n-2) R^2, and >= 0 for even n
 // (whose middle then moves to the centre, as in af_sq). One pass of float
-// powers where repeated squaring took a form product per step: on
-// Chmutov's octic (powers 2 to 8 of each coordinate) at 512^2 the frame
-// took 141 -> 70 ms, the 4-px grid's cast 13.0 -> 3.7, with 3% fewer
-// evaluations (the remainder is no looser). Rounding: c^n within n ulps
+// powers where repeated squaring took a form product per step (and the
+// remainder is no looser). Rounding: c^n within n ulps
 // of itself, the slope within n + 2 ulps of n |c^(n-1)| |s|_1, the
 // remainder's float powers within n ulps (scaled up by that), and FLT_MIN
 // per product flushed to 0.

@@ -1,6 +1,6 @@
 // Interval op library: i_NAME(...) for every op of engine/expr/ops.h.
 //
-// Theory (DESIGN.md §3). An interval is a vec2 (lo, hi). GLSL has no directed
+// Theory (docs/spec.md §3). An interval is a vec2 (lo, hi). GLSL has no directed
 // rounding, so every computed bound is moved outward by at least the op's
 // error bound:
 //  - add, sub, mul: correctly rounded in Vulkan, so one step suffices. Two
@@ -11,9 +11,8 @@
 //    per-op) skip the per-op widening altogether: the generated evaluator
 //    computes the end points in round-to-nearest (u_* below), tracks a bound
 //    on every quantity's magnitude, and widens its result once by the a
-//    priori rounding error that bound allows (engine/codegen/interval_emit.cpp).
-//    Measured at 512^2 (lavapipe, same A/B run): frames 12-17% faster for
-//    both beam and ray (Kummer beam 37.2 -> 30.7 ms, ray 112.5 -> 94.9).
+//    priori rounding error that bound allows (engine/codegen/interval_emit.cpp),
+//    which saves most of the per-op widenings' cost.
 //  - div 2.5 ulp, sqrt (= 1/inversesqrt) ~4.5 ulp, exp 3+2|x| ulp, log 3 ulp or
 //    2^-21 absolute on [0.5, 2], atan 4096 ulp: the Vulkan specification's
 //    bounds ("Precision and Operation of SPIR-V Instructions"), each widened
@@ -274,7 +273,7 @@ vec2 i_log(vec2 a) {
 }
 
 //@section pow needs exp log mul
-// x^y for real y is exp(y log x): defined for x > 0 (DESIGN.md §2).
+// x^y for real y is exp(y log x): defined for x > 0 (docs/spec.md §2).
 vec2 i_pow(vec2 a, vec2 b) { return i_exp(i_mul(b, i_log(a))); }
 
 //@section trig
