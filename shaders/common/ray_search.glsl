@@ -1,5 +1,5 @@
 // Centre-ray search, shared by `--method ray` (shaders/ray/ray.comp) and the
-// beam caster's last level (shaders/beam/shade.comp). Expects `fp`
+// beam caster's last level (shaders/beam/shade_common.glsl). Expects `fp`
 // (FrameParams) and `counters` declared by the including pass.
 //
 // Theory. A ray o + t*d is clipped to the scene box and to t >= near, giving
@@ -79,12 +79,9 @@ vec2 f_on_segment(vec3 o, vec3 d, vec2 t) {
 
 // The depth-first search of one segment, as a state a caller can step
 // (search() runs it to the end; the beam caster's search pass interleaves
-// many, see shaders/beam/shade.comp). Over: `refine` (a bracket of a sign
+// many, see shaders/beam/shade_common.glsl). Over: `refine` (a bracket of a sign
 // change to refine after the loop: inside it, lavapipe ran both
 // refinements' code at every node) or `found` (a candidate, or -1).
-// Measured with shading's search pass and march (512^2, the same frames):
-// refining after the loop took Kummer 6.6 -> 5.6 and 1.1 -> 0.8 ms, Barth
-// 7.6 -> 6.6 and 1.1 -> 0.9 ms.
 struct RaySearch {
   vec3 o, d;
   float t0, span;
@@ -106,14 +103,14 @@ bool search_step(inout RaySearch s) {
   uint level = uint(findMSB(s.n));
   float w = s.span * exp2(-float(level));
   float ta = s.t0 + float(s.n - (1u << level)) * w, tb = ta + w;
-  if (s.iter++ >= uint(fp.tol.y)) {  // out of budget: undecided, conservatively a hit
+  if (s.iter++ >= fp.budget) {  // out of budget: undecided, conservatively a hit
     g_undecided++;
     s.found = s.candidate >= 0.0 ? s.candidate : ta;
     return true;
   }
   vec2 f = f_on_segment(s.o, s.d, vec2(ta, tb));
   if (!iv_is_empty(f) && iv_has_zero(f)) {
-    if (w > fp.tol.x * max(ta, 0.0) && level < kMaxSearchLevel) {
+    if (w > fp.depth_tol * max(ta, 0.0) && level < kMaxSearchLevel) {
       s.n = 2u * s.n;  // descend, nearer half first
       return false;
     }
@@ -153,7 +150,7 @@ float search_end(RaySearch s) {
 }
 
 // First t in [t0, t1] where the surface is (or may be), or -1, searched
-// from node 2^first_level. A segment no longer than fp.tol.x * t is a leaf;
+// from node 2^first_level. A segment no longer than fp.depth_tol * t is a leaf;
 // a leaf's sign change is refined to float resolution.
 float search(vec3 o, vec3 d, float t0, float t1, uint first_level) {
   RaySearch s = search_begin(o, d, t0, t1, first_level);
