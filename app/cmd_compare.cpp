@@ -1,5 +1,5 @@
 // `beamcast compare IMAGE.exr REFERENCE.exr [--json out.json] [--csv out.csv]
-// [--temporal IMAGE2.exr]`: the accuracy metrics of DESIGN.md §4 of IMAGE
+// [--temporal IMAGE2.exr]`: the accuracy metrics of docs/spec.md §4 of IMAGE
 // against REFERENCE (engine/metrics/metrics.h). With --temporal, IMAGE2 is
 // the same method rendered with the camera turned by 0.01°, and the fraction
 // of pixels whose hit status changed is reported too.

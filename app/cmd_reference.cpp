@@ -1,5 +1,5 @@
 // `beamcast reference [SCENE] [-o out.exr] [--rays N] [--bpp 1|4] [--no-cache]
-// ...`: the CPU reference frame of DESIGN.md §4 (coverage A from N x N rays,
+// ...`: the CPU reference frame of docs/spec.md §4 (coverage A from N x N rays,
 // depth Z and normal N along the rays a render with --bpp samples; colour 0)
 // as an EXR, through the reference cache (engine/cpu/reference_cache.h),
 // with a progress bar on a terminal.

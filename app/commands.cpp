@@ -1,4 +1,4 @@
-// The commands of `beamcast` (DESIGN.md §2 "Command line").
+// The commands of `beamcast` (docs/spec.md §2 "Command line").
 #include "app/commands.h"
 
 #include <cmath>
@@ -6,7 +6,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <set>
 #include <sstream>
+#include <string_view>
+#include <type_traits>
 
 #include "app/args.h"
 #include "interval/interval.h"
@@ -33,12 +36,48 @@ const char* const kRenderUsage =
     "                       [--widen fast|exact] [--form affine|mean-value] [--device NAME|INDEX] [--validate]\n"
     "  --form F         beam: a polynomial's tight enclosure, its affine form (default) or the\n"
     "                   mean-value form that other formulas use\n"
-    "quality knobs (each overrides the scene's [render] key of the same name):\n"
-    "  --samples N      sample: uniform steps along each ray (2..65536, default 256)\n"
-    "  --depth-tol T    ray, sample: depth tolerance relative to depth (default 2^-16)\n"
-    "  --budget N       ray, beam: nodes one depth search may visit (default 16384)\n"
-    "  --tile N         beam: first-grid tile side in pixels, a power of two (default 16)\n"
-    "  --precision P    beam: precision-limit factor (default 1)\n";
+    "  --help-knobs-markdown  the table of the knobs below in Markdown (the README's)\n"
+    "quality knobs (each overrides the scene's [render] key of the same name, - as _):\n";
+
+std::string knob_flags_usage() {
+  std::string s;
+  for (const KnobInfo& k : kKnobs)
+    if (!k.flag.empty()) s += (s.empty() ? "[" : " [") + std::string(k.flag) + " " + std::string(k.metavar) + "]";
+  return s;
+}
+
+namespace {
+
+bool parse_bool(const std::string& s, const std::string& flag) {
+  if (s == "true" || s == "on" || s == "1") return true;
+  if (s == "false" || s == "off" || s == "0") return false;
+  throw Error(ErrorKind::Usage, flag + ": expects true or false, got '" + s + "'");
+}
+
+// A knob's flag read as the scene holds the knob (KnobSetting), range checked
+// here so that a bad value is blamed on the flag.
+template <class S>
+S knob_flag(const Args& a, Knob knob) {
+  const KnobInfo& k = knob_info(knob);
+  const std::string flag(k.flag), text = *a.get(flag);
+  S v{};
+  if constexpr (std::is_same_v<S, bool>) v = parse_bool(text, flag);
+  else if constexpr (std::is_same_v<S, int>) v = a.get_int(flag, 0);
+  else v = parse_number(text, flag);
+  const std::string problem = knob_problem(k, static_cast<double>(v));
+  if (!problem.empty()) throw Error(ErrorKind::Usage, flag + ": " + problem);
+  return v;
+}
+
+// Each knob flag given overrides the scene's key.
+void apply_knob_flags(const Args& a, RenderSettings& rs) {
+#define BC_KNOB(name, owner, type, def, lo, hi, rule, methods, flag, ...) \
+  if (!std::string_view(flag).empty() && a.get(flag)) rs.name = knob_flag<KnobSetting<type>>(a, Knob::name);
+#include "scene/knobs.def"
+#undef BC_KNOB
+}
+
+}  // namespace
 
 Scene scene_from_args(const Args& a, const char* command) {
   if (a.positional().size() > 1) throw Error(ErrorKind::Usage, std::string(command) + " takes at most one scene file");
@@ -62,23 +101,25 @@ Scene scene_from_args(const Args& a, const char* command) {
 }
 
 int cmd_render(int argc, char** argv) {
-  Args a(argc, argv, 2,
-         {"-o", "--exr", "--stats", "--width", "--height", "--bpp", "--method", "--expr", "--widen", "--form", "--device",
-          "--samples", "--depth-tol", "--budget", "--tile", "--precision"},
-         {"--validate", "--help", "-h"});
+  std::set<std::string> flags{"-o",     "--exr",  "--stats", "--width", "--height", "--bpp",
+                              "--method", "--expr", "--widen", "--form",  "--device"};
+  for (const KnobInfo& k : kKnobs)
+    if (!k.flag.empty()) flags.insert(std::string(k.flag));
+  Args a(argc, argv, 2, flags, {"--validate", "--help", "-h", "--help-knobs-markdown"});
   if (a.has("--help") || a.has("-h")) {
     std::fputs(kRenderUsage, stdout);
+    std::fputs(knobs_help().c_str(), stdout);
+    return 0;
+  }
+  if (a.has("--help-knobs-markdown")) {
+    std::fputs(knobs_markdown().c_str(), stdout);
     return 0;
   }
   Scene scene = scene_from_args(a, "render");
-  // Flags override the scene's [render] keys; validate_scene checks ranges.
+  // Flags override the scene's [render] keys, each checked as it is read.
   RenderSettings& rs = scene.render;
   if (auto m = a.get("--method")) rs.method = method_by_name(*m);
-  if (a.get("--samples")) rs.samples = a.get_int("--samples", 0);
-  if (a.get("--budget")) rs.budget = a.get_int("--budget", 0);
-  if (a.get("--tile")) rs.tile = a.get_int("--tile", 0);
-  if (auto v = a.get("--precision")) rs.precision = parse_number(*v, "--precision");
-  if (auto v = a.get("--depth-tol")) rs.depth_tol = parse_number(*v, "--depth-tol");
+  apply_knob_flags(a, rs);
   validate_scene(scene);
   RenderOptions ro = render_options(scene);
   std::string widen = a.get("--widen").value_or("fast");

@@ -1,4 +1,6 @@
 #pragma once
+#include <string>
+
 #include "scene/scene.h"
 
 namespace beamcast::app {
@@ -8,6 +10,9 @@ class Args;
 // is blamed on its flag, not on the file. `command` names the command in
 // messages.
 Scene scene_from_args(const Args& a, const char* command);
+// "[--samples N] [--depth-tol T] ...": the knob flags of `render`, from
+// scene/knobs.def, for the top-level usage.
+std::string knob_flags_usage();
 
 int cmd_render(int argc, char** argv);
 int cmd_eval(int argc, char** argv);

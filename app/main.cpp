@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstring>
 #include <iostream>
+#include <string>
 
 #include "app/cmd_metrics.h"
 #include "app/commands.h"
@@ -10,11 +11,12 @@
 
 using namespace beamcast;
 
-static const char* kUsage =
+// The knob flags come from the table (scene/knobs.def), so the usage lists them all.
+static const std::string kUsage =
     "usage:\n"
     "  beamcast render [SCENE] [-o out.png] [--exr out.exr] [--stats out.json]\n"
     "                  [--width N] [--height N] [--bpp 1|4] [--method beam|ray|sample] [--expr F]\n"
-    "                  [--samples N] [--depth-tol T] [--budget N] [--tile N] [--precision P]\n"
+    "                  " + app::knob_flags_usage() + "\n"
     "                  [--widen fast|exact] [--form affine|mean-value] [--device NAME|INDEX] [--validate]\n"
     "                  (render --help: the knobs)\n"
     "  beamcast eval --expr F --box x0,x1,y0,y1,z0,z1 [--cpu] [--device D] [--validate]\n"
@@ -30,7 +32,7 @@ static const char* kUsage =
 
 int main(int argc, char** argv) {
   if (argc < 2 || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help")) {
-    std::fputs(kUsage, argc < 2 ? stderr : stdout);
+    std::fputs(kUsage.c_str(), argc < 2 ? stderr : stdout);
     return argc < 2 ? 2 : 0;
   }
   std::string cmd = argv[1];
@@ -38,7 +40,7 @@ int main(int argc, char** argv) {
   if (cmd != "render")
     for (int i = 2; i < argc; ++i)
       if (!std::strcmp(argv[i], "-h") || !std::strcmp(argv[i], "--help")) {
-        std::fputs(kUsage, stdout);
+        std::fputs(kUsage.c_str(), stdout);
         return 0;
       }
   try {

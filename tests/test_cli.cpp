@@ -2,7 +2,7 @@
 // binary as a subprocess (fork/exec, stdout and stderr captured separately,
 // the exit status checked) and asserts exit codes (engine/util/error.h: 2
 // usage, 3 formula, 4 scene, 5 I/O, 6 Vulkan), the key words of messages and
-// the files written (DESIGN.md §2 "Command line", "Outputs").
+// the files written (docs/spec.md §2 "Command line", "Outputs").
 //
 // Children get BEAMCAST_CACHE_DIR set to a temporary folder (the user's cache
 // is never touched), run in a temporary working directory, and are given
@@ -26,6 +26,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "scene/knobs.h"
 
 namespace {
 
@@ -515,6 +517,16 @@ TEST_F(CliRender, HelpListsTheKnobs) {
     EXPECT_TRUE(contains(r.out, w)) << "render --help lacks '" << w << "'\n" << r.describe();
   Result top = run({"--help"});
   EXPECT_TRUE(contains(top.out, "sample")) << top.describe();
+  // Both list every knob flag of the table.
+  for (const beamcast::KnobInfo& k : beamcast::kKnobs) {
+    if (k.flag.empty()) continue;
+    EXPECT_TRUE(contains(r.out, std::string(k.flag) + " " + std::string(k.metavar))) << k.flag << "\n" << r.describe();
+    EXPECT_TRUE(contains(top.out, "[" + std::string(k.flag) + " ")) << k.flag << "\n" << top.describe();
+  }
+  // The README's table, printed for regenerating it.
+  Result md = run({"render", "--help-knobs-markdown"});
+  ASSERT_EQ(md.code(), 0) << md.describe();
+  EXPECT_EQ(md.out, beamcast::knobs_markdown());
 }
 
 // --- bad input: a message and an exit code, never a crash --------------------------
@@ -523,14 +535,38 @@ using CliErrors = CliTest;
 
 TEST_F(CliErrors, QualityKnobsOutOfRange) {
   const std::string png = path("a.png").string();
-  expect_error(run({"render", "--samples", "1", "-o", png, "--validate"}), 4, {"render.samples", "got 1"});
+  // A flag out of range is a usage error naming the flag (the scene is fine).
+  expect_error(run({"render", "--samples", "0", "-o", png, "--validate"}), 2,
+               {"--samples: must be between 2 and 65536, got 0"});
+  expect_error(run({"render", "--samples", "1", "-o", png, "--validate"}), 2, {"--samples", "got 1"});
   expect_error(run({"render", "--samples", "many", "-o", png, "--validate"}), 2, {"--samples", "integer"});
-  expect_error(run({"render", "--tile", "12", "-o", png, "--validate"}), 4, {"render.tile", "power of two"});
-  expect_error(run({"render", "--budget", "0", "-o", png, "--validate"}), 4, {"render.budget"});
-  expect_error(run({"render", "--precision", "0", "-o", png, "--validate"}), 4, {"render.precision"});
+  expect_error(run({"render", "--tile", "12", "-o", png, "--validate"}), 2,
+               {"--tile: must be a power of two from 1 to 1024, got 12"});
+  expect_error(run({"render", "--budget", "0", "-o", png, "--validate"}), 2, {"--budget: must be between 1 and"});
+  expect_error(run({"render", "--precision", "0", "-o", png, "--validate"}), 2, {"--precision: must be between"});
   expect_error(run({"render", "--precision", "fine", "-o", png, "--validate"}), 2, {"--precision", "not a finite number"});
-  expect_error(run({"render", "--depth-tol", "1", "-o", png, "--validate"}), 4, {"render.depth_tol"});
+  expect_error(run({"render", "--depth-tol", "1", "-o", png, "--validate"}), 2, {"--depth-tol: must be between"});
   expect_error(run({"render", "--samples"}), 2, {"--samples", "needs a value"});
+  EXPECT_FALSE(fs::exists(path("a.png")));
+}
+
+// Every knob flag of the table: one past either end of its range is a usage
+// error naming the flag, before any Vulkan work.
+TEST_F(CliErrors, EveryKnobFlagOutOfRangeNamesTheFlag) {
+  const std::string png = path("a.png").string();
+  int flags = 0;
+  for (const beamcast::KnobInfo& k : beamcast::kKnobs) {
+    if (k.flag.empty() || k.type == beamcast::KnobType::Bool) continue;
+    ++flags;
+    const double step = k.type == beamcast::KnobType::Int ? 1.0 : k.hi;
+    for (double v : {k.lo - step, k.hi + step}) {
+      const std::string flag(k.flag), text = beamcast::knob_text(k, v);
+      const std::string blame = flag + ": must be", got = "got " + text;
+      SCOPED_TRACE(flag + " " + text);
+      expect_error(run({"render", flag, text, "-o", png, "--validate"}), 2, {blame.c_str(), got.c_str()});
+    }
+  }
+  EXPECT_GE(flags, 5);
   EXPECT_FALSE(fs::exists(path("a.png")));
 }
 

@@ -1,4 +1,4 @@
-// Scene files (DESIGN.md §2 "Scene file"): every key round-trips, integers
+// Scene files (docs/spec.md §2 "Scene file"): every key round-trips, integers
 // stand for floats, and each kind of broken scene is rejected with a message
 // naming the file and the key (or the line and column of a syntax error).
 #include <gtest/gtest.h>

@@ -20,16 +20,46 @@ RenderOptions render_options(const Scene& scene) {
   const RenderSettings& rs = scene.render;
   RenderOptions o;
   o.method = rs.method;
-  if (rs.samples) o.samples = static_cast<uint32_t>(*rs.samples);
-  if (rs.tile) o.beam.tile = static_cast<uint32_t>(*rs.tile);
-  if (rs.budget) o.budget = static_cast<uint32_t>(*rs.budget);
-  if (rs.precision) o.beam.precision = static_cast<float>(*rs.precision);
-  if (rs.depth_tol) o.depth_tol = *rs.depth_tol;
+#define BC_KNOB(name, owner, type, ...) \
+  if (rs.name) BC_KNOB_IN_##owner(o).name = static_cast<type>(*rs.name);
+#include "scene/knobs.def"
+#undef BC_KNOB
   return o;
+}
+
+double knob_value(const RenderOptions& o, Knob k) {
+  switch (k) {
+#define BC_KNOB(name, owner, ...) \
+  case Knob::name: return static_cast<double>(BC_KNOB_IN_##owner(o).name);
+#include "scene/knobs.def"
+#undef BC_KNOB
+  }
+  return 0.0;
+}
+
+void set_knob(RenderOptions& o, Knob k, double v) {
+  switch (k) {
+#define BC_KNOB(name, owner, type, ...)                      \
+  case Knob::name:                                           \
+    BC_KNOB_IN_##owner(o).name = static_cast<type>(v);       \
+    return;
+#include "scene/knobs.def"
+#undef BC_KNOB
+  }
+}
+
+void validate(const RenderOptions& o) {
+  for (const KnobInfo& k : kKnobs) {
+    if (k.owner != KnobOwner::Render) continue;
+    const std::string problem = knob_problem(k, knob_value(o, k.knob));
+    if (!problem.empty()) throw Error(ErrorKind::Usage, "render option " + std::string(k.name) + ": " + problem);
+  }
+  validate(o.beam);
 }
 
 Renderer::Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptions& opts)
     : ctx_(ctx), opts_(opts), expr_(parse(scene.formula, scene.params)), bounds_(scene.bounds) {
+  validate(opts);
   auto t0 = std::chrono::steady_clock::now();
   ShaderOptions so;
   so.widen_exact = opts.widen_exact;
@@ -48,7 +78,6 @@ Renderer::Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptio
       break;
     }
     case Method::Sample: {
-      if (opts.samples < 2) throw Error(ErrorKind::Usage, "the sample method needs at least 2 steps per ray");
       // Point sampling needs no interval code at all: a smaller shader.
       PassKernel k = build_pass_kernel(ctx, expr_, "sample/sample.comp", {Evaluator::Point, Evaluator::Gradient},
                                        so, per_pixel_bindings, "sample");
@@ -75,6 +104,7 @@ Renderer::~Renderer() = default;
 void Renderer::set_options(const RenderOptions& opts) {
   if (opts.method != opts_.method || opts.widen_exact != opts_.widen_exact || opts.affine != opts_.affine)
     throw Error(ErrorKind::Usage, "set_options: the method, the widening and the form need a new Renderer");
+  validate(opts);
   if (beam_) beam_->set_options(opts.beam);
   opts_ = opts;
 }

@@ -13,7 +13,7 @@
 
 namespace beamcast {
 
-// Method, method_by_name and method_name are in scene/scene.h (a scene's
+// Method, method_by_name and method_name are in scene/knobs.h (a scene's
 // [render] table names its method).
 
 struct RenderOptions {
@@ -21,30 +21,25 @@ struct RenderOptions {
   BeamOptions beam;  // --method beam's knobs
   bool widen_exact = false;  // exact next-float widening instead of the cheaper sound one
   bool affine = true;        // ShaderOptions::affine (--form affine|mean-value)
-  // Leaf extent of the depth search relative to depth: 2^-16 keeps the depth
-  // error of a tangent (no sign change) leaf below 1e-5, 10x under the 1e-4
-  // the tests ask, while costing only ~16 levels.
-  double depth_tol = 1.0 / 65536.0;
-  // Nodes one search may visit before it is "undecided" (then taken as a hit):
-  // 2^14 is ~100x the typical 30-150, so it only stops pathological searches.
-  uint32_t budget = 1u << 14;
-  // --method sample: uniform steps along each ray through the box. A point
-  // evaluation costs a third to a fifth of an interval one on lavapipe
-  // (DESIGN.md §6: 1.1-1.3 G/s against 270-390 M/s), so 256 steps cost about
-  // what the ray method's ~50 interval evaluations per pixel do; a step is
-  // then 1/256 of the box's depth (~0.01 on the gallery's boxes), finer than
-  // the gallery's features, and anything thinner is missed: the method's
-  // known failure, measured by the stress suite.
-  uint32_t samples = 256;
-  // --method beam: also record each pixel's evaluations (RenderResult::work);
-  // costs a store per beam and per pixel, and a buffer of ~1.3 uints per sample.
-  bool work_map = false;
+  // The knobs of scene/knobs.def owned by Render (samples, depth_tol, budget,
+  // work_map), each with the table's default; see their rows.
+#define BC_KNOB(name, owner, type, def, ...) BC_KNOB_FIELD_Render_##owner(type, name, def)
+#include "scene/knobs.def"
+#undef BC_KNOB
 };
 
 // The renderer's options for a scene: the scene's [render] table
 // (RenderSettings) over the defaults above. The command line, the benchmark
 // and the viewer all build their options here.
 RenderOptions render_options(const Scene& scene);
+
+// Any knob of `o` by its row, as a double (every knob's type converts
+// exactly): for code that walks the table, such as the viewer's key.
+double knob_value(const RenderOptions& o, Knob k);
+// Sets a knob, converted to its field's type.
+void set_knob(RenderOptions& o, Knob k, double v);
+// Throws Usage naming the first knob out of its range (knob_problem).
+void validate(const RenderOptions& o);
 
 struct RenderStats {
   std::string method, device, driver;

@@ -1,4 +1,4 @@
-// Scene files (DESIGN.md §2 "Scene file"): TOML via toml++, strict about
+// Scene files (docs/spec.md §2 "Scene file"): TOML via toml++, strict about
 // tables, keys, types and array lengths; every message names the file and the
 // full key (`scene.toml: camera.fovy: expected a number, got a string`).
 #include "scene/scene.h"
@@ -11,9 +11,11 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <string_view>
 #include <system_error>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -84,6 +86,19 @@ class Reader {
     if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
       fail(src_, key, "value " + std::to_string(v) + " is out of range");
     return static_cast<int>(v);
+  }
+
+  bool boolean(const toml::node& n, const std::string& key) const {
+    if (auto b = n.as_boolean()) return b->get();
+    fail(src_, key, "expected a boolean, got " + type_name(n));
+  }
+
+  // A knob's value as RenderSettings holds it (KnobSetting).
+  template <class S>
+  S setting(const toml::node& n, const std::string& key) const {
+    if constexpr (std::is_same_v<S, bool>) return boolean(n, key);
+    else if constexpr (std::is_same_v<S, int>) return integer(n, key);
+    else return number(n, key);
   }
 
   std::string string(const toml::node& n, const std::string& key) const {
@@ -164,61 +179,22 @@ Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
 
-// Ranges of the [render] knobs (RenderSettings). Outside them a knob either
-// breaks an invariant of the passes or stops changing the picture.
-// samples: 2 steps is the least that can see a sign change; 65536 steps is
-// already far below float's depth resolution along a ray (2^-24 of the
-// depth) on any box that is not tiny against its distance.
-constexpr int kMinSamples = 2, kMaxSamples = 65536;
-// tile: the beam scheduler's own limit (engine/render/beam.cpp): 1024 px with
-// 2x2 samples is 11 grids, inside kMaxBeamLevels.
-constexpr int kMaxTile = 1024;
-// budget: carried to the shaders in a float (FrameParams.tol.y), exact up to 2^24.
-constexpr int kMaxBudget = 1 << 24;
-// precision: below 2^-6 every piece reaches the search's level cap
-// (kMaxSearchLevel) before the limit on ordinary views; above 64 a piece is
-// longer than the shading window that looks for the root past it.
-constexpr double kMinPrecision = 1.0 / 64.0, kMaxPrecision = 64.0;
-// depth_tol: below 2^-24 (float's relative resolution) a leaf cannot shrink
-// further; above 0.1 a hit's depth would be off by up to a tenth of itself.
-constexpr double kMinDepthTol = 1.0 / (1 << 24), kMaxDepthTol = 0.1;
+// The one range check of every knob (scene/knobs.h), blaming the key.
+template <class S>
+void check_knob(const std::optional<S>& v, Knob knob, const std::string& src) {
+  if (!v) return;
+  const KnobInfo& k = knob_info(knob);
+  const std::string problem = knob_problem(k, static_cast<double>(*v));
+  if (!problem.empty()) fail(src, "render." + std::string(k.key.empty() ? k.name : k.key), problem);
+}
 
 void validate_render(const RenderSettings& rs, const std::string& src) {
-  if (rs.samples && (*rs.samples < kMinSamples || *rs.samples > kMaxSamples))
-    fail(src, "render.samples",
-         "must be between " + std::to_string(kMinSamples) + " and " + std::to_string(kMaxSamples) + ", got " +
-             std::to_string(*rs.samples));
-  if (rs.tile && (*rs.tile < 1 || *rs.tile > kMaxTile || (*rs.tile & (*rs.tile - 1)) != 0))
-    fail(src, "render.tile",
-         "must be a power of two from 1 to " + std::to_string(kMaxTile) + ", got " + std::to_string(*rs.tile));
-  if (rs.budget && (*rs.budget < 1 || *rs.budget > kMaxBudget))
-    fail(src, "render.budget",
-         "must be between 1 and " + std::to_string(kMaxBudget) + ", got " + std::to_string(*rs.budget));
-  if (rs.precision && !(*rs.precision >= kMinPrecision && *rs.precision <= kMaxPrecision))
-    fail(src, "render.precision",
-         "must be between " + fmt(kMinPrecision) + " and " + fmt(kMaxPrecision) + ", got " + fmt(*rs.precision));
-  if (rs.depth_tol && !(*rs.depth_tol >= kMinDepthTol && *rs.depth_tol <= kMaxDepthTol))
-    fail(src, "render.depth_tol",
-         "must be between " + fmt(kMinDepthTol) + " and " + fmt(kMaxDepthTol) + ", got " + fmt(*rs.depth_tol));
+#define BC_KNOB(name, ...) check_knob(rs.name, Knob::name, src);
+#include "scene/knobs.def"
+#undef BC_KNOB
 }
 
 }  // namespace
-
-Method method_by_name(const std::string& name) {
-  if (name == "beam") return Method::Beam;
-  if (name == "ray") return Method::Ray;
-  if (name == "sample") return Method::Sample;
-  throw Error(ErrorKind::Usage, "unknown method '" + name + "' (known: beam, ray, sample)");
-}
-
-const char* method_name(Method m) {
-  switch (m) {
-    case Method::Beam: return "beam";
-    case Method::Ray: return "ray";
-    case Method::Sample: return "sample";
-  }
-  return "?";
-}
 
 Scene parse_scene(const std::string& toml_text, const std::string& source) {
   toml::table root;
@@ -278,21 +254,22 @@ Scene parse_scene(const std::string& toml_text, const std::string& source) {
               {"light", [&](auto& n, auto& kk) { s.shading.light = r.numbers<3>(n, kk); }}});
     } else if (key == "render") {
       RenderSettings& rs = s.render;
-      r.each(v, key,
-             {{"method",
-               [&](auto& n, auto& kk) {
-                 try {
-                   rs.method = method_by_name(r.string(n, kk));
-                 } catch (const Error& e) {
-                   if (e.kind() != ErrorKind::Usage) throw;
-                   fail(source, kk, e.what());
-                 }
-               }},
-              {"samples", [&](auto& n, auto& kk) { rs.samples = r.integer(n, kk); }},
-              {"tile", [&](auto& n, auto& kk) { rs.tile = r.integer(n, kk); }},
-              {"budget", [&](auto& n, auto& kk) { rs.budget = r.integer(n, kk); }},
-              {"precision", [&](auto& n, auto& kk) { rs.precision = r.number(n, kk); }},
-              {"depth_tol", [&](auto& n, auto& kk) { rs.depth_tol = r.number(n, kk); }}});
+      std::vector<std::pair<std::string_view, Reader::Handler>> handlers{
+          {"method", [&](auto& n, auto& kk) {
+             try {
+               rs.method = method_by_name(r.string(n, kk));
+             } catch (const Error& e) {
+               if (e.kind() != ErrorKind::Usage) throw;
+               fail(source, kk, e.what());
+             }
+           }}};
+      // Each knob with a key, read as its type (integers accept 512.0).
+#define BC_KNOB(name, owner, type, def, lo, hi, rule, methods, flag, metavar, key_, help)                \
+  if (!std::string_view(key_).empty())                                                                    \
+    handlers.emplace_back(key_, [&](auto& n, auto& kk) { rs.name = r.setting<KnobSetting<type>>(n, kk); });
+#include "scene/knobs.def"
+#undef BC_KNOB
+      r.each(v, key, handlers);
     } else {
       fail(source, key,
            std::string(v.is_table() ? "unknown table" : "unknown key") +

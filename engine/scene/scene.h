@@ -1,4 +1,4 @@
-// A scene: what one picture needs and nothing more (DESIGN.md §2 "Scene file"):
+// A scene: what one picture needs and nothing more (docs/spec.md §2 "Scene file"):
 // the function and its box, the camera, the image, a few shading colours and
 // the method's knobs. Every key but surface.f has a default.
 #pragma once
@@ -6,6 +6,8 @@
 #include <map>
 #include <optional>
 #include <string>
+
+#include "scene/knobs.h"
 
 namespace beamcast {
 
@@ -33,27 +35,17 @@ struct Shading {
   std::array<double, 3> light{1.0, 1.0, 2.0};  // direction towards the light
 };
 
-// The rendering methods (`--method`, render.method).
-enum class Method {
-  Beam,    // the beam caster (engine/render/beam.h)
-  Ray,     // per-pixel interval bisection along the centre ray (shaders/ray/ray.comp)
-  Sample,  // point sampling along the ray, root at a sign change (shaders/sample/sample.comp)
-};
-Method method_by_name(const std::string& name);  // throws Usage, naming the known methods
-const char* method_name(Method m);
-
-// [render]: the method and its quality knobs. A knob left unset takes the
-// renderer's default (engine/render/renderer.h RenderOptions, beam.h
-// BeamOptions), so defaults live in one place; render_options(const Scene&)
-// in renderer.h turns this into the renderer's options. Command-line flags
-// (`--samples`, ...) override these keys.
+// [render]: the method and its quality knobs, one optional field per row of
+// scene/knobs.def (samples, depth_tol, budget, tile, precision, ...), read
+// from the key of its row. A knob left unset takes the renderer's default
+// (the table's), so defaults live in one place; render_options(const Scene&)
+// in render/renderer.h turns this into the renderer's options.
+// Command-line flags (`--samples`, ...) override these keys.
 struct RenderSettings {
   Method method = Method::Beam;
-  std::optional<int> samples;         // sample: uniform steps along each ray, in [2, 65536]
-  std::optional<int> tile;            // beam: first-grid tile side in pixels, a power of two in [1, 1024]
-  std::optional<int> budget;          // ray, beam: nodes one depth search may visit, in [1, 2^24]
-  std::optional<double> precision;    // beam: precision-limit factor, in [2^-6, 64]
-  std::optional<double> depth_tol;    // ray, sample: leaf / refinement extent relative to depth, in [2^-24, 0.1]
+#define BC_KNOB(name, owner, type, ...) std::optional<KnobSetting<type>> name;
+#include "scene/knobs.def"
+#undef BC_KNOB
 };
 
 struct Scene {
@@ -77,7 +69,7 @@ inline constexpr int kMaxImageSide = 16384;
 // wrong types, wrong array lengths, invalid values (empty bounds, fovy outside
 // (0, 180), non-positive sizes, sizes above kMaxImageSide, beams_per_pixel not
 // 1 or 4, eye == target, up parallel to the view direction, unknown projection,
-// unknown method, quality knobs out of range).
+// unknown method, quality knobs out of range: knob_problem).
 Scene parse_scene(const std::string& toml_text, const std::string& source);
 
 // Reads and parses a scene file (ErrorKind::Io if it cannot be read).
