@@ -37,14 +37,7 @@ std::string SurfaceEditor::key(const Scene& s, const RenderOptions& o) {
 
 std::string SurfaceEditor::knobs_key(const RenderOptions& o) {
   std::string k;
-  append_num(k, o.depth_tol);
-  append_num(k, o.budget);
-  append_num(k, o.samples);
-  append_num(k, o.beam.tile);
-  append_num(k, o.beam.precision);
-  append_num(k, o.beam.window);
-  append_num(k, o.beam.mean_value_max_side);
-  append_num(k, o.work_map ? 1 : 0);
+  for (const KnobInfo& knob : kKnobs) append_num(k, knob_value(o, knob.knob));  // every row: none forgotten
   return k;
 }
 

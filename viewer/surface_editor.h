@@ -7,12 +7,11 @@
 //
 // Built renderers are kept in a small cache keyed by what a Renderer's
 // pipelines are built from (formula, params, bounds, method, widening), so
-// switching method or undoing an edit is instant instead of a new compile
-// (0.5-3 s for the beam caster's pipelines on lavapipe). The quality knobs
-// (depth tolerance, budget, samples, the beam caster's tile, precision,
-// window and mean-value side) and the work map are not part of the key: a
-// request that changes only those reaches the current renderer through
-// Renderer::set_options, with no rebuild.
+// switching method or undoing an edit is instant instead of a new compile of
+// the pipelines. The quality knobs (every row of scene/knobs.def, the work
+// map included) are not part of the key: a request that changes only those
+// reaches the current renderer through Renderer::set_options, with no
+// rebuild.
 #pragma once
 #include <cstdint>
 #include <functional>
@@ -67,7 +66,7 @@ class SurfaceEditor {
 
   // A key naming everything a Renderer's pipelines depend on (exposed for tests).
   static std::string key(const Scene& surface, const RenderOptions& opts);
-  // The knobs Renderer::set_options changes, work map included.
+  // The knobs Renderer::set_options changes: every row of scene/knobs.def.
   static std::string knobs_key(const RenderOptions& opts);
   // How many requests changed only the knobs (applied by set_options).
   uint64_t knob_changes() const { return knob_changes_; }

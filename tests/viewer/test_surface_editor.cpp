@@ -112,6 +112,19 @@ TEST(SurfaceEditor, KeptRenderersAreReusedWithoutRebuilding) {
   test::expect_no_validation();
 }
 
+// knobs_key walks the table: a change to any knob reaches set_options, and
+// none of them is part of the pipelines' key.
+TEST(SurfaceEditor, EveryKnobIsInTheKnobsKey) {
+  const RenderOptions base = ray_options();
+  const Scene s = small_scene("x^2 + y^2 + z^2 - 1");
+  for (const KnobInfo& k : kKnobs) {
+    RenderOptions o = base;
+    set_knob(o, k.knob, k.type == KnobType::Bool ? 1.0 - k.def : (k.def != k.hi ? k.hi : k.lo));
+    EXPECT_NE(SurfaceEditor::knobs_key(o), SurfaceEditor::knobs_key(base)) << k.name << " is not in knobs_key";
+    EXPECT_EQ(SurfaceEditor::key(s, o), SurfaceEditor::key(s, base)) << k.name << " would rebuild the pipelines";
+  }
+}
+
 // The render worker (the thread the panel's edits go to) reports the error
 // and keeps rendering the last good surface.
 TEST(RenderWorker, MalformedFormulaIsReportedAndTheGoodSurfaceRendered) {
