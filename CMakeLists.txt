@@ -13,7 +13,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 # Warnings on; a switch over the op enum that misses a case is an error, so
-# adding a row to the ops table (engine/expr/ops.h) without handling it everywhere
+# adding a row to the ops table (engine/ops/ops.h) without handling it everywhere
 # fails the build.
 # -Wno-missing-field-initializers: Vulkan structs are written `VkFooInfo ci{VK_STRUCTURE_TYPE_FOO}`,
 # which zero-initialises the other members on purpose.
@@ -57,7 +57,7 @@ target_link_libraries(beamcast_engine PUBLIC
 target_compile_definitions(beamcast_engine PUBLIC GLM_FORCE_RADIANS)
 # The CPU reference switches the rounding mode (fesetround): the compiler must
 # not constant-fold or reorder floating point across those switches.
-set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/interval/interval.cpp
+set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/interval/interval.cpp ${CMAKE_SOURCE_DIR}/engine/cpu/evaluate.cpp
   PROPERTIES COMPILE_OPTIONS "-frounding-math;-fno-fast-math")
 
 # --- the command line -----------------------------------------------------------

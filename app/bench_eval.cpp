@@ -18,7 +18,7 @@
 #include "app/bench_common.h"
 #include "app/commands.h"
 #include "eval/device_eval.h"
-#include "render/gpu_types.h"
+#include "pass/gpu_types.h"
 
 namespace beamcast::app {
 

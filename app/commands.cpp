@@ -12,7 +12,7 @@
 #include <type_traits>
 
 #include "app/args.h"
-#include "interval/interval.h"
+#include "cpu/evaluate.h"
 #include "eval/device_eval.h"
 #include "render/renderer.h"
 #include "scene/scene.h"

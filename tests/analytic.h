@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <functional>
 
-#include "interval/interval.h"
+#include "cpu/evaluate.h"
 #include "scene/camera.h"
 #include "render/renderer.h"
 

@@ -11,7 +11,7 @@
 #include <cstdio>
 #include <random>
 
-#include "interval/interval.h"
+#include "cpu/evaluate.h"
 #include "device_fixture.h"
 #include "eval/device_eval.h"
 
@@ -24,7 +24,7 @@ struct Case {
   float scale;  // boxes are drawn mostly inside [-scale, scale]^3
 };
 
-// Every op of engine/expr/ops.h, alone and composed, and the surfaces.
+// Every op of engine/ops/ops.h, alone and composed, and the surfaces.
 const Case kCases[] = {
     {"add", "x + y", 10},
     {"sub", "x - y - z", 10},

@@ -17,30 +17,26 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Lowest first: util; expr (the ops table, parser, DAG); interval (interval
-// arithmetic, used by the parser's constant folding, codegen and the CPU
-// reference); codegen, vk, image and scene (independent of each other); pass
-// (a kernel from generated code and a Vulkan pipeline); cpu, eval, render and
-// metrics (the users of a pass or of the scene, independent of each other).
+// Lowest first: util; ops (the op table); interval (interval arithmetic on
+// the ops, used by the parser's constant folding, codegen and the CPU
+// reference); expr (the parser and the DAG); codegen, vk, image and scene
+// (independent of each other); pass (a kernel from generated code and a
+// Vulkan pipeline, and the host half of the GPU structs); cpu, eval, render
+// and metrics (the users of a pass or of the scene, independent of each other).
 const std::map<std::string, int> kRank = {
-    {"util", 0},  {"expr", 1},  {"interval", 2}, {"codegen", 3}, {"vk", 3},      {"image", 3},
-    {"scene", 3}, {"pass", 4},  {"cpu", 5},      {"eval", 5},    {"render", 5},  {"metrics", 5},
+    {"util", 0},  {"ops", 1},   {"interval", 2}, {"expr", 3},   {"codegen", 4}, {"vk", 4},
+    {"image", 4}, {"scene", 4}, {"pass", 5},     {"cpu", 6},    {"eval", 6},    {"render", 6},
+    {"metrics", 6},
 };
 
-// Includes across the rule that are allowed, each with its reason.
+// Includes across the rule that are allowed, each with its reason (none
+// now; a new one must say why here).
 struct Exception {
   const char* from_layer;
   const char* header;
   const char* why;
 };
-const Exception kExceptions[] = {
-    {"eval", "render/gpu_types.h",
-     "the host half of the header shared with GLSL (its layout checks), which includes nothing of the engine"},
-    // (Goes once eval_interval, eval_point and eval_gradient, which walk the
-    // DAG, live with the CPU reference and interval.h needs only the ops
-    // table: then the table is a layer below interval and the parser above.)
-    {"expr", "interval/interval.h", "the parser folds constant sub-expressions with the interval ops (iv::apply)"},
-};
+const std::vector<Exception> kExceptions = {};
 
 // Headers shared by C++ and GLSL: the host-GPU contract, allowed anywhere.
 bool is_shared_with_glsl(const std::string& path) {
@@ -183,18 +179,18 @@ TEST(Layering, TheCheckFindsIncludesAgainstTheRule) {
   const std::vector<Include> good = {at("engine/expr/parser.cpp", "interval/interval.h"),
                                      at("engine/render/renderer.cpp", "scene/camera.h"),
                                      at("engine/codegen/glsl.cpp", "codegen/glsl.h"),
-                                     at("engine/eval/device_eval.cpp", "render/gpu_types.h"),
-                                     Include{"engine/render/gpu_types.h", 4, "shaders/common/types.h", false}};
+                                     at("engine/eval/device_eval.cpp", "pass/gpu_types.h"),
+                                     Include{"engine/pass/gpu_types.h", 4, "shaders/common/types.h", false}};
   EXPECT_TRUE(violations(good).empty()) << joined(violations(good));
   const std::vector<Include> bad = {at("engine/expr/parser.cpp", "cpu/reference.h"),      // upwards
                                     at("engine/vk/context.cpp", "codegen/compiler.h"),    // a peer
                                     at("engine/cpu/reference.h", "render/renderer.h"),    // a peer
-                                    at("engine/metrics/metrics.cpp", "render/gpu_types.h"),  // not excepted
+                                    at("engine/interval/interval.h", "expr/expr.h"),       // upwards
                                     at("engine/beam/beam.cpp", "util/error.h"),           // a folder without rank
                                     Include{"engine/util/cache.cpp", 3, "app/commands.h", false}};
   std::vector<std::string> v = violations(bad);
   ASSERT_EQ(v.size(), bad.size()) << joined(v);
-  EXPECT_EQ(v[0], "engine/expr/parser.cpp:7: expr (rank 1) includes cpu/reference.h of cpu (rank 5): "
+  EXPECT_EQ(v[0], "engine/expr/parser.cpp:7: expr (rank 3) includes cpu/reference.h of cpu (rank 6): "
                   "a layer includes only lower ranks");
   EXPECT_NE(v[1].find("layers of one rank are independent"), std::string::npos) << v[1];
   EXPECT_NE(v[4].find("'beam' has no rank"), std::string::npos) << v[4];

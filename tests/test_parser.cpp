@@ -20,9 +20,9 @@
 #include <string>
 #include <vector>
 
-#include "interval/interval.h"
+#include "cpu/evaluate.h"
 #include "expr/expr.h"
-#include "expr/ops.h"
+#include "ops/ops.h"
 #include "util/error.h"
 
 namespace {

@@ -49,7 +49,7 @@
 #include <thread>
 #include <vector>
 
-#include "interval/interval.h"
+#include "cpu/evaluate.h"
 
 namespace beamcast {
 

@@ -4,7 +4,7 @@
 #include <cstring>
 
 #include "pass/pass_kernel.h"
-#include "render/gpu_types.h"
+#include "pass/gpu_types.h"
 
 namespace beamcast {
 

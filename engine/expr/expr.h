@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "expr/ops.h"
+#include "ops/ops.h"
 
 namespace beamcast {
 

@@ -1,17 +1,16 @@
-// The CPU reference evaluators, in double precision:
-//  - eval_interval: an enclosure of F over a box, rounded outward for real
-//    (fesetround for + - * / sqrt; libm results widened by 2 ulps, since libm
-//    is faithful but not correctly rounded in directed modes).
-//  - eval_point / eval_gradient: plain double evaluation (forward-mode
-//    derivatives for the gradient), NaN where F is undefined.
+// Interval arithmetic in double precision, rounded outward for real
+// (fesetround for + - * / sqrt; libm results widened by 2 ulps, since libm
+// is faithful but not correctly rounded in directed modes). The parser folds
+// constants with it, codegen bounds constants with it, and the CPU reference
+// evaluates formulas with it (cpu/evaluate.h).
 // The same domain rules as the GPU library (shaders/lib/interval.glsl): an op
 // applied partly outside its domain is evaluated on the part inside; wholly
-// outside gives the empty interval, and then F is empty on the box.
+// outside gives the empty interval.
 #pragma once
-#include <array>
+#include <cfenv>
 #include <limits>
 
-#include "expr/expr.h"
+#include "ops/ops.h"
 
 namespace beamcast {
 
@@ -25,17 +24,28 @@ struct Interval {
   bool contains(double v) const { return lo <= v && v <= hi; }
 };
 
-// Interval ops with outward rounding (exposed for tests and constant folding).
 namespace iv {
-Interval apply(Op op, Interval a, Interval b, int n);
-}
 
-Interval eval_interval(const Expr& e, Interval x, Interval y, Interval z);
-double eval_point(const Expr& e, double x, double y, double z);
-
-struct Gradient {
-  double v, dx, dy, dz;
+// An evaluation runs with the rounding mode set upward once (RoundUpward, at
+// each entry point), and a lower bound is the negated upper bound of the
+// negated operation: down(a + b) = -((-a) + (-b)), down(a * b) = -((-a) * b),
+// down(a / b) = -((-a) / b). One mode switch per evaluation instead of two
+// per operation keeps the reference fast enough for the renderer.
+struct RoundUpward {
+  RoundUpward() {
+    std::fesetround(FE_UPWARD);
+    asm volatile("" ::: "memory");
+  }
+  ~RoundUpward() {
+    asm volatile("" ::: "memory");
+    std::fesetround(FE_TONEAREST);
+  }
 };
-Gradient eval_gradient(const Expr& e, double x, double y, double z);
 
+// One op with outward rounding; sets the rounding mode itself.
+Interval apply(Op op, Interval a, Interval b, int n);
+// The same, for a caller that holds a RoundUpward for a whole evaluation.
+Interval apply_upward(Op op, Interval a, Interval b, int n);
+
+}  // namespace iv
 }  // namespace beamcast

@@ -9,7 +9,7 @@
 
 #include "codegen/glsl.h"
 #include "render/beam_options.h"
-#include "render/gpu_types.h"
+#include "pass/gpu_types.h"
 #include "vk/compute.h"
 
 namespace beamcast {

@@ -2,7 +2,7 @@
 
 #include <string>
 
-#include "render/gpu_types.h"
+#include "pass/gpu_types.h"
 #include "util/error.h"
 
 namespace beamcast {

@@ -12,7 +12,7 @@
 
 #include "pass/pass_kernel.h"
 #include "scene/camera.h"
-#include "render/gpu_types.h"
+#include "pass/gpu_types.h"
 
 namespace beamcast {
 

@@ -1,5 +1,5 @@
 // The renderer's quality knobs, from the one table scene/knobs.def (as
-// expr/ops.h is the one table of operations). Each row generates: a field of
+// ops/ops.h is the one table of operations). Each row generates: a field of
 // the renderer's options with its default (RenderOptions in render/renderer.h
 // or BeamOptions in render/beam_options.h), an optional field of the scene's
 // [render] table (RenderSettings in scene/scene.h) and its reader, a flag of

@@ -1,7 +1,7 @@
 // Structs and constants shared by the C++ host and the GLSL passes: one
 // definition, included by both (niagara-style). Members are laid out so
 // std140/std430 and C++ agree without hidden padding; the host
-// static_asserts the sizes and key offsets (engine/render/gpu_types.h).
+// static_asserts the sizes and key offsets (engine/pass/gpu_types.h).
 #ifndef BC_TYPES_H
 #define BC_TYPES_H
 
@@ -91,7 +91,7 @@ BC_CONST kMaxProbeSide = 8;
 // registers at the top of main (load_camera in shaders/common/camera.glsl).
 // Layout: each vec3 starts a 16-byte row and a scalar fills its fourth
 // slot, as std140, std430 and C++ (glm::vec3 is 12 bytes) all agree; the
-// host checks the offsets (engine/render/gpu_types.h).
+// host checks the offsets (engine/pass/gpu_types.h).
 struct FrameParams {
   vec3 eye;               // the eye E
   uint ortho;             // 0 perspective, 1 orthographic

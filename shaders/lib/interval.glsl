@@ -1,4 +1,4 @@
-// Interval op library: i_NAME(...) for every op of engine/expr/ops.h.
+// Interval op library: i_NAME(...) for every op of engine/ops/ops.h.
 //
 // Theory (docs/spec.md §3). An interval is a vec2 (lo, hi). GLSL has no directed
 // rounding, so every computed bound is moved outward by at least the op's

@@ -1,4 +1,4 @@
-// Point op library: p_NAME(...) evaluates an op of engine/expr/ops.h at a
+// Point op library: p_NAME(...) evaluates an op of engine/ops/ops.h at a
 // float point (the sign-change refinement of a hit). Outside an op's domain
 // the result is NaN, which the caller treats as "no sign information".
 // Same section format as interval.glsl.

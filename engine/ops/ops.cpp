@@ -1,4 +1,4 @@
-#include "expr/ops.h"
+#include "ops/ops.h"
 
 namespace beamcast {
 
