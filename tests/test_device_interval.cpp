@@ -1,5 +1,5 @@
-// Soundness of the device interval evaluator (DESIGN.md §3): for every op and
-// every surface of DESIGN.md §5, random boxes with adversarial end points and
+// Soundness of the device interval evaluator (docs/spec.md §3): for every op and
+// every surface of docs/spec.md §5, random boxes with adversarial end points and
 // random points inside; the exact F(p) (enclosed by the CPU reference with
 // directed rounding in double) must lie in the device's F(box). Zero
 // violations allowed, in both widening modes, for the natural interval

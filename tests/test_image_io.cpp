@@ -1,4 +1,4 @@
-// Frame output (DESIGN.md §2 "Outputs"): the EXR keeps all eight channels
+// Frame output (docs/spec.md §2 "Outputs"): the EXR keeps all eight channels
 // bit-exactly, the colour image holds 8-bit sRGB, and failures are Io errors.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// The accuracy metrics of DESIGN.md §4 (engine/metrics/metrics.h) on cases
+// The accuracy metrics of docs/spec.md §4 (engine/metrics/metrics.h) on cases
 // whose answers are known by hand: an image against itself, a disc shifted
 // by one pixel, constructed misses and false hits around the one-pixel
 // fattening exemption, depth and normal errors with known percentiles, NaN

@@ -1,4 +1,4 @@
-// The formula parser (DESIGN.md §2 "Formula syntax") and the CPU reference
+// The formula parser (docs/spec.md §2 "Formula syntax") and the CPU reference
 // interval arithmetic it folds constants with (engine/interval/interval.h):
 //  - Parser*: every kind of malformed formula is rejected with the exact
 //    reason and column, and the caret of what() sits under that column;

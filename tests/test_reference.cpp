@@ -1,6 +1,6 @@
 // The CPU reference renderer against closed-form answers, and the beam
 // caster against the reference on every gallery scene: a conservative method
-// misses no pixel the reference covers (DESIGN.md §4 "missed").
+// misses no pixel the reference covers (docs/spec.md §4 "missed").
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -224,7 +224,7 @@ TEST_P(GalleryConservative, BeamMissesNoPixelTheReferenceCovers) {
   test::expect_no_validation();
 }
 
-// Accuracy where a pixel is fully covered (DESIGN.md §4), against the
+// Accuracy where a pixel is fully covered (docs/spec.md §4), against the
 // reference. Interior pixels: the beam covers the pixel, and the reference
 // centre rays of the pixel and its 8 neighbours all hit within 2% of each
 // other's depth. There Z is the pixel's nearest hit: where the beam reports
@@ -279,7 +279,7 @@ TEST_P(GalleryAccurate, DepthAndNormalMatchTheReference) {
       normal_bad += deg > 1.0;
     }
   // The nearer surfaces must be real: reference rays within kReach pixels
-  // reach them. A conservative method fattens silhouettes; DESIGN.md §4
+  // reach them. A conservative method fattens silhouettes; docs/spec.md §4
   // expects one pixel. Near grazing silhouettes at this small size the
   // beam's one-pixel pieces are large enough for the mean-value form's excess
   // to fatten by more: measured worst case 3 pixels (Kummer's cones; Mitchell
