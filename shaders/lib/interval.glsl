@@ -287,7 +287,7 @@ const float IV_PIO2_2 = 4.837512969970703125e-4;
 const float IV_PIO2_3 = 7.54978995489188216e-8;
 const float IV_TWO_OVER_PI = 0.636619772367581343;
 const float IV_TRIG_MAX = 8192.0;
-#define IV_TRIG_ERR uintBitsToFloat(0x34800000u)  // 2^-22 (measured max 9.3e-8, tests/test_trig.cpp)
+#define IV_TRIG_ERR uintBitsToFloat(0x34800000u)  // 2^-22, above the largest error tests/test_trig.cpp finds
 const float IV_PI = 3.14159265358979;
 // (sin x, cos x), each within IV_TRIG_ERR.
 vec2 iv_sincos(float x) {
