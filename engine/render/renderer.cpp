@@ -1,7 +1,7 @@
 // The renderer: fills the frame parameters from the camera
 // (scene/camera.h), records the method's passes (the per-pixel ray pass, or
-// the beam caster's grids, render/beam.cpp), and reads the pixels and
-// counters back into a Frame and RenderStats.
+// the beam caster's grids, BeamScheduler in render/beam.h), and reads the
+// pixels and counters back into a Frame and RenderStats.
 #include "render/renderer.h"
 
 #include <algorithm>
