@@ -382,5 +382,63 @@ TEST(BeamPersistent, FewInvocationsCastTheSameFrame) {
   test::expect_no_validation();
 }
 
+// The loop allowance (kLoopAllowance, shaders/common/types.h): lavapipe ends
+// every loop of a subgroup once its loops have run 65535 iterations in all,
+// so a search cut there silently read as "no root". The expanded far sphere
+// keeps 0 in every box, so its searches run out of any budget: at budgets
+// from 65535 (past the limit) to the knob's 2^24 the searches left must be
+// counted undecided and drawn as hits, never as misses. (Small, and a
+// reference of one ray per pixel with a small budget, whose undecided rays
+// count as hits: the expanded sphere defeats interval arithmetic there too.)
+Frame far_sphere_reference(const Scene& s) {
+  ReferenceOptions ro = reference_options_for(s);
+  ro.rays_per_side = 1;
+  ro.depth_rays_per_side = 1;
+  ro.budget = 1 << 14;
+  return render_reference(s, ro);
+}
+
+Scene far_sphere_expanded(int side) {
+  Scene s = load_scene(std::string(BC_SOURCE_DIR) + "/scenes/stress/far_sphere_expanded.toml");
+  s.image.width = s.image.height = side;
+  return s;
+}
+
+TEST(BeamLoopAllowance, UndecidedBeyondTheLoopLimitIsReportedAndDrawnAsHits) {
+  Scene s = far_sphere_expanded(16);
+  Frame ref = far_sphere_reference(s);
+  for (uint32_t budget : {65535u, 1u << 20, 1u << 24}) {
+    for (Method m : {Method::Beam, Method::Ray}) {
+      RenderOptions ro;
+      ro.method = m;
+      ro.budget = budget;
+      RenderResult r = Renderer(test::device(), s, ro).render(s);
+      Metrics mt = compare(r.frame, ref);
+      SCOPED_TRACE("budget " + std::to_string(budget) + (m == Method::Beam ? " beam" : " ray"));
+      EXPECT_GT(r.stats.undecided, 0u);
+      EXPECT_GT(mt.reference_hits, 0u);
+      EXPECT_EQ(mt.missed, 0u) << to_json(mt);
+      EXPECT_EQ(mt.nan_pixels, 0u);
+    }
+  }
+  test::expect_no_validation();
+}
+
+// Which pixels share a subgroup depends on the order the queues fill in,
+// which depends on thread timing; once a subgroup's searches ran past the
+// loop limit, the frame did too. Counted, the cut is the same every run.
+TEST(BeamLoopAllowance, ExhaustedSearchesRenderTheSameFrameEveryRun) {
+  Scene s = far_sphere_expanded(256);
+  RenderResult a = render(s);
+  EXPECT_GT(a.stats.undecided, 0u);
+  for (int run = 0; run < 2; ++run) {
+    RenderResult b = render(s);
+    EXPECT_EQ(a.frame.rgba, b.frame.rgba) << "run " << run;
+    EXPECT_EQ(a.frame.depth, b.frame.depth) << "run " << run;
+    EXPECT_EQ(a.stats.undecided, b.stats.undecided) << "run " << run;
+  }
+  test::expect_no_validation();
+}
+
 }  // namespace
 }  // namespace beamcast

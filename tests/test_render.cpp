@@ -67,5 +67,30 @@ TEST(RayRender, ChangingTheCameraNeedsNoRecompile) {
   test::expect_no_validation();
 }
 
+// The sample method's steps against the loop allowance (kLoopAllowance,
+// shaders/common/types.h): lavapipe ends every loop of a subgroup once its
+// loops have run 65535 iterations in all, and the `samples` knob allows
+// 65536 steps per ray, four rays per pixel. A plane just in front of the
+// box's far face puts every root at the last steps of its rays: each must
+// still be found.
+TEST(SampleLoopAllowance, RootsAtTheLastOfTheMostStepsAreFound) {
+  Scene s = default_scene();
+  s.formula = "z + 0.9999";
+  s.params.clear();
+  s.bounds = {-1, 1, -1, 1, -1, 1};
+  s.camera.eye = {0.0, 0.0, 5.0};
+  s.camera.target = {0.0, 0.0, 0.0};
+  s.camera.up = {0.0, 1.0, 0.0};
+  s.camera.fovy_deg = 10.0;  // every ray leaves the box through its far face
+  s.image.width = s.image.height = 8;
+  s.image.beams_per_pixel = 4;
+  RenderOptions ro;
+  ro.method = Method::Sample;
+  ro.samples = 65536;
+  RenderResult r = Renderer(test::device(), s, ro).render(s);
+  for (size_t k = 0; k < 64; ++k) EXPECT_EQ(r.frame.rgba[4 * k + 3], 1.0f) << "pixel " << k;
+  test::expect_no_validation();
+}
+
 }  // namespace
 }  // namespace beamcast

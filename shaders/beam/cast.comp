@@ -65,6 +65,13 @@ layout(push_constant) uniform P { CastPass pc; };
 // (an atomic at the budget check, a branch no lane takes, would still cost
 // at every node).
 uint g_interval_evals = 0u, g_mean_value_evals = 0u, g_undecided = 0u;
+// The loop allowance (kLoopAllowance, shaders/common/types.h): the loop
+// iterations counted so far (the subgroup's, with refills: see main), and
+// the count at which every search still going is left undecided. After it,
+// each beam a lane still has costs an outer and an inner iteration, which
+// the rest of the allowance pays for.
+uint g_loops = 0u;
+const uint kCastLoopCap = kLoopAllowance - 2u * (kPersistentItems + 2u);
 #include "common/camera.glsl"
 #include "common/grid.glsl"
 vec3 g_lat0, g_lat1;  // k*a*r and k*u (the lateral steps of a ray per unit sx, sy), in float
@@ -387,7 +394,9 @@ bool search_step(inout Beam b) {
   uint level = uint(findMSB(b.n));
   float w = b.span * exp2(-float(level));
   float wa = b.lo + float(b.n - (1u << level)) * w, wb = wa + w;
-  if (b.iter++ >= fp.budget) {  // out of budget: undecided, conservatively found
+  // Out of budget, or of the invocation's loop allowance: undecided,
+  // conservatively found (never a miss).
+  if (b.iter++ >= fp.budget || g_loops >= kCastLoopCap) {
     g_undecided++;
     b.piece = vec2(wa, b.w1);
     return true;
@@ -476,21 +485,27 @@ void main() {
   // march pass reads the last grid's: with 1-px tiles the first grid is it).
   if (pc.first_grid == 1u && gl_GlobalInvocationID.x == 0u) counters[kCounterQueue] = count;
 #if BC_CAST_REFILL
+  // Every lane runs every iteration of both loops (a lane with nothing to
+  // step idles in the inner one), so g_loops counts the subgroup's
+  // iterations, as lavapipe's limit does, and is the same on every lane:
+  // the cap then cuts the searches of all lanes at once.
   uint i = gl_GlobalInvocationID.x;
   bool live = false, fin = false;
   Beam b;
   for (;;) {
+    g_loops++;
     if (!live && i < count) {
       b = start_beam(i);
       i += lanes;
       live = true;
     }
     if (subgroupAll(!live)) break;
-    if (live) {
-      for (;;) {
-        fin = search_step(b);
-        if (fin || subgroupBallotBitCount(subgroupBallot(true)) <= pc.refill_lanes) break;
-      }
+    // The lanes that step are those of a refill: a lane leaves off when its
+    // search is over, all once at most pc.refill_lanes step.
+    for (;;) {
+      g_loops++;
+      if (live && !fin) fin = search_step(b);
+      if (subgroupBallotBitCount(subgroupBallot(live && !fin)) <= pc.refill_lanes) break;
     }
     if (fin) {
       finish_beam(b);
@@ -499,9 +514,15 @@ void main() {
     }
   }
 #else
+  // Without subgroup votes the count is the lane's own (the device's loops
+  // have no known limit; the count still bounds each lane's work).
   for (uint i = gl_GlobalInvocationID.x; i < count; i += lanes) {
+    g_loops++;
     Beam b = start_beam(i);
-    while (!search_step(b)) {}
+    for (;;) {
+      g_loops++;
+      if (search_step(b)) break;
+    }
     finish_beam(b);
   }
 #endif

@@ -117,6 +117,8 @@ bool piece_window(vec3 o, vec3 d, vec2 piece, out float a, out float c, out floa
 // sign change refined to float resolution (after the march: inside it,
 // lavapipe would run the refinement's code at every step). -1 if none; then
 // `more` says the interval search should look (the window is not empty).
+// At most kMaxMarchSteps steps (the loop allowance): a longer window is left
+// to the interval search, which covers all of it.
 float march_depth(vec3 o, vec3 d, vec2 piece, out bool more) {
   float a, c, t1;
   more = false;
@@ -124,11 +126,11 @@ float march_depth(vec3 o, vec3 d, vec2 piece, out bool more) {
   float step = piece.y - piece.x;
   float ta = a, fa = f_at(o, d, a), tb = a, fb = fa;
   bool change = false;
-  for (;;) {
+  for (uint k = 1u;; ++k) {
     tb = min(ta + step, c);
     fb = f_at(o, d, tb);
     change = fa * fb <= 0.0;
-    if (change || tb >= c) break;
+    if (change || tb >= c || k >= kMaxMarchSteps) break;
     ta = tb;
     fa = fb;
   }

@@ -12,8 +12,19 @@ layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
 layout(push_constant) uniform P { ShadeSearchPass pc; };
 #include "beam/shade_common.glsl"
 
+// Loop allowance: every lane runs every iteration of both loops (a lane with
+// nothing to step idles in the inner one), so g_loops counts the subgroup's
+// iterations, as lavapipe's limit does, and is the same on every lane. Once
+// it reaches g_loop_cap every search still going is undecided (a hit), and
+// so is each later one at its first step; what is left of the allowance
+// pays for those: per pixel at most a round for its window and one for its
+// far search, each an outer, an inner iteration and a refinement.
+const uint kRefillLoopCap = kLoopAllowance - 2u * (kPersistentItems + 1u) * (kRefineIterations + 2u);
+
 void main() {
   load_camera();
+  g_search_cap = fp.budget;
+  g_loop_cap = kRefillLoopCap;
   uint count = min(counters[pc.count_slot], pc.in_capacity);
   uint lanes = gl_NumWorkGroups.x * (kLocalSide2D * kLocalSide2D);
   uint i = gl_WorkGroupID.x * (kLocalSide2D * kLocalSide2D) + gl_LocalInvocationIndex;
@@ -25,6 +36,7 @@ void main() {
   bool far = false;
   uint iv0 = 0u, pt0 = 0u;  // this invocation's evaluation counts when the pixel started
   for (;;) {
+    g_loops++;
     if (!live && i < count) {
       uint pixel = queue[pc.in_queue + i].x;
       i += lanes;
@@ -41,12 +53,14 @@ void main() {
       live = true;
     }
     if (subgroupAll(!live)) break;
-    if (live) {
-      for (;;) {
-        fin = search_step(srch);
-        if (fin || subgroupBallotBitCount(subgroupBallot(true)) <= pc.refill_lanes) break;
-      }
+    // The lanes that step are those of the original refill: a lane leaves
+    // off when its search is over, all once at most pc.refill_lanes step.
+    for (;;) {
+      g_loops++;
+      if (live && !fin) fin = search_step(srch);
+      if (subgroupBallotBitCount(subgroupBallot(live && !fin)) <= pc.refill_lanes) break;
     }
+    if (subgroupAny(fin && srch.refine)) g_loops += kRefineIterations;
     if (fin) {
       fin = false;
       float t = search_end(srch);

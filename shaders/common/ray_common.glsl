@@ -6,6 +6,23 @@
 
 uint g_interval_evals = 0u, g_point_evals = 0u, g_undecided = 0u, g_singular = 0u;
 
+// The loop allowance (kLoopAllowance, shaders/common/types.h) as a pass
+// spends it. g_search_cap: nodes one search may visit, the budget or the
+// pass's share of the allowance, whichever is less (search_cap; a pass that
+// never sets it leaves every search undecided, which shows). g_loops and
+// g_loop_cap: the persistent passes count their subgroup's iterations in
+// g_loops and stop every search once it reaches g_loop_cap (the rest of the
+// allowance pays for finishing the lanes' remaining pixels undecided).
+uint g_search_cap = 0u, g_loops = 0u, g_loop_cap = 0xffffffffu;
+
+// The node cap of each of `searches` searches of one invocation, with
+// `other` iterations of its other loops: the allowance shared out, less
+// each search's refinement and the step that ends it.
+uint search_cap(uint searches, uint other) {
+  uint share = (kLoopAllowance - other) / searches - (kRefineIterations + 2u);
+  return min(fp.budget, share);
+}
+
 #include "common/camera.glsl"
 
 void make_ray(vec2 pix, out vec3 o, out vec3 d) {

@@ -103,7 +103,9 @@ bool search_step(inout RaySearch s) {
   uint level = uint(findMSB(s.n));
   float w = s.span * exp2(-float(level));
   float ta = s.t0 + float(s.n - (1u << level)) * w, tb = ta + w;
-  if (s.iter++ >= fp.budget) {  // out of budget: undecided, conservatively a hit
+  // Out of budget, or of the invocation's loop allowance: undecided,
+  // conservatively a hit (never a miss).
+  if (s.iter++ >= g_search_cap || g_loops >= g_loop_cap) {
     g_undecided++;
     s.found = s.candidate >= 0.0 ? s.candidate : ta;
     return true;
@@ -151,7 +153,8 @@ float search_end(RaySearch s) {
 
 // First t in [t0, t1] where the surface is (or may be), or -1, searched
 // from node 2^first_level. A segment no longer than fp.depth_tol * t is a leaf;
-// a leaf's sign change is refined to float resolution.
+// a leaf's sign change is refined to float resolution. At most g_search_cap
+// + 1 steps and a refinement (kRefineIterations) of loop iterations.
 float search(vec3 o, vec3 d, float t0, float t1, uint first_level) {
   RaySearch s = search_begin(o, d, t0, t1, first_level);
   while (!search_step(s)) {}

@@ -28,12 +28,28 @@ BC_CONST kLocalSize1D = 64;
 // subgroup holds neighbouring pixels (less divergence).
 BC_CONST kLocalSide2D = 8;
 
+// The loop allowance of one invocation: lavapipe ends every loop of a
+// subgroup (its SIMD vector) once that subgroup's loops have run 65535
+// iterations in all (LP_MAX_TGSI_LOOP_ITERATIONS, Mesa 22.3), silently, so a
+// search cut there would read as finished with no root: a miss. Every pass
+// keeps its loops' sum below this (docs/spec.md §7): a pass with a fixed
+// number of searches per invocation caps each search at its share
+// (search_cap, shaders/common/ray_common.glsl), and the persistent passes
+// count the subgroup's iterations and leave what is past the count undecided.
+BC_CONST kLoopAllowance = 65535 - 256;  // 256 iterations spare for the loops a pass does not count
+// Iterations the passes count for one refinement of a sign change (its 40
+// steps, the step that ends the loop and one more).
+BC_CONST kRefineIterations = 42;
+// Steps of shading's march per sample at most: past them the window is left
+// to the interval search, which covers it whole (the `window` knob allows far
+// more steps than the allowance).
+BC_CONST kMaxMarchSteps = 512;
+
 // Persistent passes (the casts, shading's refilling search) give each lane
-// at most this many beams or pixels: lavapipe ends every loop of an
-// invocation once its loops have run 65535 iterations in all
-// (LP_MAX_TGSI_LOOP_ITERATIONS, Mesa 22.3), so a lane must not sum too many
-// searches; 64 keeps ~30-step searches at ~2000 iterations and leaves
-// typical 512^2 grids on the host's group count (BeamOptions::cast_groups).
+// at most this many beams or pixels: their counted iterations cap the
+// searches, and what a lane takes after the cap costs a few iterations
+// each, which the cap leaves room for; 64 leaves typical 512^2 grids on the
+// host's group count (BeamOptions::cast_groups).
 BC_CONST kPersistentItems = 64;
 
 // Deepest level of a depth-first search along depth (ray segments and beam

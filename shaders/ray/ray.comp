@@ -19,6 +19,10 @@ void main() {
   uvec2 px = gl_GlobalInvocationID.xy;
   if (px.x >= fp.size.x || px.y >= fp.size.y) return;
   uint s = fp.samples_per_side;
+  // The allowance shared by the pixel's searches (the loops over samples
+  // take a few iterations more): each search's outcome is its own, whatever
+  // pixels share its subgroup.
+  g_search_cap = search_cap(s * s, 16u);
   vec3 rgb = vec3(0.0);
   float hits = 0.0, zmin = uintBitsToFloat(0x7f800000u);
   vec3 nmin = vec3(0.0);

@@ -61,18 +61,40 @@ float refine_root(vec3 o, vec3 d, float ta, float tb, float fa, float fb) {
   return (t >= ta && t <= tb) ? t : 0.5 * (ta + tb);
 }
 
+// One step of sample_search: F at sample i + k, unless a sign change was
+// found or the samples are done (straight-line code, so the loop runs one
+// iteration per 8 samples).
+#define BC_SAMPLE_STEP(k)                                    \
+  if (!change && i + k <= n) {                               \
+    tb = i + k == n ? t1 : t0 + float(i + k) * dt;           \
+    fb = f_at(o, d, tb);                                     \
+    change = sign_change(fa, fb);                            \
+    if (!change) {                                           \
+      ta = tb;                                               \
+      fa = fb;                                               \
+    }                                                        \
+  }
+
 // First root of F along o + t d in [t0, t1] seen by N uniform samples, or -1.
+// Eight samples per iteration: the `samples` knob allows more steps than the
+// loop allowance (kLoopAllowance, shaders/common/types.h) has iterations for
+// a pixel's rays; the refinement follows the loop.
 float sample_search(vec3 o, vec3 d, float t0, float t1) {
   uint n = fp.ray_steps;
   float dt = (t1 - t0) / float(n);
-  float ta = t0, fa = f_at(o, d, ta);
-  for (uint i = 1u; i <= n; ++i) {
-    float tb = i == n ? t1 : t0 + float(i) * dt, fb = f_at(o, d, tb);
-    if (sign_change(fa, fb)) return refine_root(o, d, ta, tb, fa, fb);
-    ta = tb;
-    fa = fb;
+  float ta = t0, fa = f_at(o, d, ta), tb = ta, fb = fa;
+  bool change = false;
+  for (uint i = 1u; i <= n && !change; i += 8u) {
+    BC_SAMPLE_STEP(0u)
+    BC_SAMPLE_STEP(1u)
+    BC_SAMPLE_STEP(2u)
+    BC_SAMPLE_STEP(3u)
+    BC_SAMPLE_STEP(4u)
+    BC_SAMPLE_STEP(5u)
+    BC_SAMPLE_STEP(6u)
+    BC_SAMPLE_STEP(7u)
   }
-  return -1.0;
+  return change ? refine_root(o, d, ta, tb, fa, fb) : -1.0;
 }
 
 void main() {
