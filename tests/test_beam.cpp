@@ -426,11 +426,12 @@ TEST(BeamLoopAllowance, UndecidedBeyondTheLoopLimitIsReportedAndDrawnAsHits) {
 
 // Which pixels share a subgroup depends on the order the queues fill in,
 // which depends on thread timing; once a subgroup's searches ran past the
-// loop limit, the frame did too. Counted, the cut is the same every run.
-TEST(BeamLoopAllowance, ExhaustedSearchesRenderTheSameFrameEveryRun) {
+// loop limit, the frame did too (at 256^2 shading's refilling search runs
+// tens of thousands of nodes per lane there). Handed to the retry pass
+// whole, a pixel's search is its own: the same frame every run.
+TEST(BeamLoopAllowance, LongSearchesRenderTheSameFrameEveryRun) {
   Scene s = far_sphere_expanded(256);
   RenderResult a = render(s);
-  EXPECT_GT(a.stats.undecided, 0u);
   for (int run = 0; run < 2; ++run) {
     RenderResult b = render(s);
     EXPECT_EQ(a.frame.rgba, b.frame.rgba) << "run " << run;

@@ -15,21 +15,28 @@ layout(push_constant) uniform P { ShadeSearchPass pc; };
 // Loop allowance: every lane runs every iteration of both loops (a lane with
 // nothing to step idles in the inner one), so g_loops counts the subgroup's
 // iterations, as lavapipe's limit does, and is the same on every lane. Once
-// it reaches g_loop_cap every search still going is undecided (a hit), and
-// so is each later one at its first step; what is left of the allowance
-// pays for those: per pixel at most a round for its window and one for its
-// far search, each an outer, an inner iteration and a refinement.
-const uint kRefillLoopCap = kLoopAllowance - 2u * (kPersistentItems + 1u) * (kRefineIterations + 2u);
+// it reaches kRefillLoopCap the invocation hands its pixel in progress and
+// those it has not taken to the retry queue, one iteration each, and stops;
+// the retry (shade_search.comp, one pixel per invocation) searches them
+// from their start under the same node cap, so a pixel's outcome does not
+// depend on which pixels shared its subgroup, which follows thread timing.
+const uint kRefillLoopCap = kLoopAllowance - (kPersistentItems + 2u) - 2u * (kRefineIterations + 2u);
+
+void retry(uint pixel) {
+  uint at = atomicAdd(counters[pc.retry_slot], 1u);
+  if (at < pc.in_capacity) queue[pc.retry_queue + at] = uvec2(pixel, 0u);
+}
 
 void main() {
   load_camera();
-  g_search_cap = fp.budget;
-  g_loop_cap = kRefillLoopCap;
+  // shade_search.comp's cap with one sample per pixel, the retry's.
+  g_search_cap = search_cap(2u, kMaxMarchSteps + kRefineIterations + 16u);
   uint count = min(counters[pc.count_slot], pc.in_capacity);
   uint lanes = gl_NumWorkGroups.x * (kLocalSide2D * kLocalSide2D);
   uint i = gl_WorkGroupID.x * (kLocalSide2D * kLocalSide2D) + gl_LocalInvocationIndex;
   bool live = false, fin = false;
   RaySearch srch;
+  uint pixel = 0u;
   uvec2 px = uvec2(0u);
   vec2 piece = vec2(0.0);
   float c = 0.0, t1 = 0.0;
@@ -37,8 +44,16 @@ void main() {
   uint iv0 = 0u, pt0 = 0u;  // this invocation's evaluation counts when the pixel started
   for (;;) {
     g_loops++;
+    if (g_loops >= kRefillLoopCap) {
+      if (live) retry(pixel);
+      for (; i < count; i += lanes) {
+        g_loops++;
+        retry(queue[pc.in_queue + i].x);
+      }
+      break;
+    }
     if (!live && i < count) {
-      uint pixel = queue[pc.in_queue + i].x;
+      pixel = queue[pc.in_queue + i].x;
       i += lanes;
       px = grid_xy(pixel, fp.size.x);
       piece = samples[pixel];
@@ -54,11 +69,12 @@ void main() {
     }
     if (subgroupAll(!live)) break;
     // The lanes that step are those of the original refill: a lane leaves
-    // off when its search is over, all once at most pc.refill_lanes step.
+    // off when its search is over, all once at most pc.refill_lanes step
+    // (or the allowance is spent).
     for (;;) {
       g_loops++;
       if (live && !fin) fin = search_step(srch);
-      if (subgroupBallotBitCount(subgroupBallot(live && !fin)) <= pc.refill_lanes) break;
+      if (subgroupBallotBitCount(subgroupBallot(live && !fin)) <= pc.refill_lanes || g_loops >= kRefillLoopCap) break;
     }
     if (subgroupAny(fin && srch.refine)) g_loops += kRefineIterations;
     if (fin) {
