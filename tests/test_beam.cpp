@@ -197,7 +197,7 @@ TEST(BeamStats, GridsShrinkTowardsTheSurface) {
 
 // Conservative but not fat: against the 8x8-ray CPU reference, no pixel
 // missed and no false hit (a hit with no reference hit within a pixel,
-// DESIGN.md §4) on the torus, whose rim passes 0.1 under its box's top face.
+// docs/spec.md §4) on the torus, whose rim passes 0.1 under its box's top face.
 // Pieces crossing a box face once skipped the mean-value form and fattened
 // the rim by up to 6 pixels (676 false hits at 128^2).
 TEST(BeamSilhouettes, NoFalseHitsNextToTheBoxFaces) {
