@@ -28,12 +28,28 @@ BC_CONST kLocalSize1D = 64;
 // subgroup holds neighbouring pixels (less divergence).
 BC_CONST kLocalSide2D = 8;
 
+// The loop allowance of one invocation: lavapipe ends every loop of a
+// subgroup (its SIMD vector) once that subgroup's loops have run 65535
+// iterations in all (LP_MAX_TGSI_LOOP_ITERATIONS, Mesa 22.3), silently, so a
+// search cut there would read as finished with no root: a miss. Every pass
+// keeps its loops' sum below this (docs/spec.md §7): a pass with a fixed
+// number of searches per invocation caps each search at its share
+// (search_cap, shaders/common/ray_common.glsl), and the persistent passes
+// count the subgroup's iterations and leave what is past the count undecided.
+BC_CONST kLoopAllowance = 65535 - 256;  // 256 iterations spare for the loops a pass does not count
+// Iterations the passes count for one refinement of a sign change (its 40
+// steps, the step that ends the loop and one more).
+BC_CONST kRefineIterations = 42;
+// Steps of shading's march per sample at most: past them the window is left
+// to the interval search, which covers it whole (the `window` knob allows far
+// more steps than the allowance).
+BC_CONST kMaxMarchSteps = 512;
+
 // Persistent passes (the casts, shading's refilling search) give each lane
-// at most this many beams or pixels: lavapipe ends every loop of an
-// invocation once its loops have run 65535 iterations in all
-// (LP_MAX_TGSI_LOOP_ITERATIONS, Mesa 22.3), so a lane must not sum too many
-// searches; 64 keeps ~30-step searches at ~2000 iterations and leaves
-// typical 512^2 grids on the host's group count (BeamOptions::cast_groups).
+// at most this many beams or pixels: their counted iterations cap the
+// searches, and what a lane takes after the cap costs a few iterations
+// each, which the cap leaves room for; 64 leaves typical 512^2 grids on the
+// host's group count (BeamOptions::cast_groups).
 BC_CONST kPersistentItems = 64;
 
 // Deepest level of a depth-first search along depth (ray segments and beam
@@ -70,7 +86,10 @@ BC_CONST kHitsSlot = kMaxBeamLevels - 3;
 BC_CONST kCounterLevelEvals = kCounterQueue + kMaxBeamLevels;  // + level: interval evaluations of that grid
 // + level: beams of a probed grid that the probe could not settle (then cast)
 BC_CONST kCounterProbeCast = kCounterLevelEvals + kMaxBeamLevels;
-BC_CONST kCounterCount = kCounterProbeCast + kMaxBeamLevels;
+// Pixels shading's refilling search handed to its retry (a pass of one
+// pixel per invocation) when its subgroup's loop allowance ran out.
+BC_CONST kCounterSearchRetry = kCounterProbeCast + kMaxBeamLevels;
+BC_CONST kCounterCount = kCounterSearchRetry + 1;
 // The casts' enclosures of F over a piece (shaders/beam/cast.comp's
 // BC_CAST_FORM; the host's CastForm): macros, so the GLSL preprocessor
 // picks the code by them.
@@ -211,6 +230,10 @@ struct ShadeSearchPass {
   uint work_map, work_offset;
   uint in_queue, in_capacity, count_slot;
   uint refill_lanes;  // the refilling pass's threshold, as CastPass's
+  // Where the refilling pass hands the pixels it could not finish in its
+  // loop allowance (the queue's offset, with in_capacity entries, and its
+  // counter slot), for the one-pixel-per-invocation pass to search.
+  uint retry_queue, retry_slot;
 };
 
 // The regions of the beam caster's queue buffer (entries of a uvec2),
