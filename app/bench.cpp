@@ -21,6 +21,7 @@
 #include "app/bench_common.h"
 #include "app/commands.h"
 #include "render/renderer.h"
+#include "util/atomic_file.h"
 
 namespace beamcast::app {
 
@@ -112,6 +113,8 @@ int cmd_bench(int argc, char** argv) {
   } else {
     throw Error(ErrorKind::Usage, "unknown suite '" + suite + "' (known: methods, tiles)");
   }
+  const std::string out = a.get("--out").value_or("bench/results");
+  for (const char* ext : {".json", ".csv"}) check_output_path(out + "/" + suite + ext);  // before the work
   vk::ContextOptions co;
   co.device = a.get("--device").value_or("");
   vk::Context ctx(co);
@@ -160,9 +163,7 @@ int cmd_bench(int argc, char** argv) {
         << r.interval_pp << "," << r.mean_value_pp << "," << r.point_pp << "," << r.undecided << "\n";
   }
   js << "  ]\n}\n";
-  std::string out = a.get("--out").value_or("bench/results");
-  write_text_file(out + "/" + suite + ".json", js.str());
-  write_text_file(out + "/" + suite + ".csv", csv.str());
+  write_text_files({{out + "/" + suite + ".json", js.str()}, {out + "/" + suite + ".csv", csv.str()}});
   std::printf("wrote %s/%s.json and .csv\n", out.c_str(), suite.c_str());
   return 0;
 }

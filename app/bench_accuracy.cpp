@@ -30,6 +30,7 @@
 #include "cpu/reference_cache.h"
 #include "metrics/metrics.h"
 #include "render/renderer.h"
+#include "util/atomic_file.h"
 #include "util/cache.h"
 #include "util/progress.h"
 
@@ -174,11 +175,10 @@ std::string json_escape(const std::string& s) {
 
 // A one-channel little-endian PFM, top row last (the format's order).
 void write_pfm(const std::string& path, const std::vector<float>& v, int w, int h) {
-  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
-  std::ofstream out(path, std::ios::binary);
-  out << "Pf\n" << w << " " << h << "\n-1.0\n";
-  for (int y = h - 1; y >= 0; --y) out.write(reinterpret_cast<const char*>(&v[static_cast<size_t>(y) * w]), 4 * w);
-  if (!out) throw Error(ErrorKind::Io, "cannot write " + path);
+  std::string bytes = "Pf\n" + std::to_string(w) + " " + std::to_string(h) + "\n-1.0\n";
+  for (int y = h - 1; y >= 0; --y)
+    bytes.append(reinterpret_cast<const char*>(&v[static_cast<size_t>(y) * w]), 4 * static_cast<size_t>(w));
+  write_file_atomically(path, bytes);
 }
 
 struct Row {
@@ -268,9 +268,12 @@ int cmd_bench_accuracy(int argc, char** argv) {
   const std::string images = a.get("--save-images").value_or("");
   const std::string cache = a.has("--no-cache") ? std::string() : cache_dir();
 
-  // Load every scene first: a broken file fails before minutes of work.
+  // Load every scene and check every output folder first: a broken file or
+  // an unwritable folder fails before minutes of work.
   std::vector<Scene> scenes;
   for (const std::string& p : suite.scenes) scenes.push_back(load_scene(p));
+  for (const char* ext : {".json", ".csv"}) check_output_path(out + "/" + suite.name + ext);
+  if (!images.empty()) check_output_path(images + "/" + suite.name + "_ref.exr");
 
   vk::ContextOptions co;
   co.device = a.get("--device").value_or("");
@@ -383,8 +386,7 @@ int cmd_bench_accuracy(int argc, char** argv) {
   }
   js << "  ]\n}\n";
   const std::string json_path = out + "/" + suite.name + ".json";
-  write_text_file(json_path, js.str());
-  write_text_file(out + "/" + suite.name + ".csv", csv.str());
+  write_text_files({{json_path, js.str()}, {out + "/" + suite.name + ".csv", csv.str()}});
   std::printf("wrote %s and .csv\n", json_path.c_str());
 
   std::fflush(stdout);  // before the script's own output

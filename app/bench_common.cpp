@@ -2,9 +2,8 @@
 
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
-#include <fstream>
 
+#include "util/atomic_file.h"
 #include "util/error.h"
 
 namespace beamcast::app {
@@ -42,13 +41,12 @@ std::string run_metadata_json(const vk::Context& ctx) {
          ",\n  \"mesa_shader_cache_disabled\": " + (std::getenv("MESA_SHADER_CACHE_DISABLE") ? "true" : "false");
 }
 
-void write_text_file(const std::string& path, const std::string& text) {
-  std::filesystem::path p(path);
-  std::error_code ec;
-  if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path(), ec);
-  std::ofstream out(path);
-  out << text;
-  if (ec || !out) throw Error(ErrorKind::Io, path + ": could not write");
+void write_text_file(const std::string& path, const std::string& text) { write_file_atomically(path, text); }
+
+void write_text_files(const std::vector<std::pair<std::string, std::string>>& files) {
+  OutputFiles set;
+  for (const auto& [path, text] : files) set.stage(path, text);
+  set.commit();
 }
 
 }  // namespace beamcast::app

@@ -4,6 +4,8 @@
 #pragma once
 #include <chrono>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "vk/context.h"
 
@@ -13,7 +15,10 @@ std::string shell_line(const char* cmd);  // first line of a command's output, o
 double ms_since(std::chrono::steady_clock::time_point t0);
 // `"device": ..., "driver": ..., ...` (JSON members, no braces).
 std::string run_metadata_json(const vk::Context& ctx);
-// Writes `text` to `path`, creating its folder; throws Error(Io) naming the path.
+// Writes `text` to `path`, creating its folder, whole or not at all
+// (util/atomic_file.h); throws Error(Io) naming the path.
 void write_text_file(const std::string& path, const std::string& text);
+// Several files (path, text), replaced together: none is if one fails.
+void write_text_files(const std::vector<std::pair<std::string, std::string>>& files);
 
 }  // namespace beamcast::app

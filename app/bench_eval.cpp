@@ -16,6 +16,7 @@
 
 #include "app/args.h"
 #include "app/bench_common.h"
+#include "util/atomic_file.h"
 #include "app/commands.h"
 #include "eval/device_eval.h"
 #include "pass/gpu_types.h"
@@ -44,6 +45,7 @@ int cmd_bench_eval(int argc, char** argv) {
   if (boxes < 1 || boxes > (1 << 22) || repeat < 1 || repeat > 1000)
     throw Error(ErrorKind::Usage, "--boxes must be in [1, 4194304] and --repeat in [1, 1000]");
   std::string out_path = a.get("--out").value_or("bench/results/eval_throughput.json");
+  check_output_path(out_path);  // before the measurements, not after them
   // A fresh SPIR-V cache so the compile cost is the first-run cost.
   std::filesystem::path fresh = std::filesystem::temp_directory_path() / ("beamcast-bench-" + std::to_string(getpid()));
   setenv("BEAMCAST_CACHE_DIR", fresh.c_str(), 1);

@@ -9,6 +9,7 @@
 #include "app/bench_common.h"
 #include "app/cmd_metrics.h"
 #include "metrics/metrics.h"
+#include "util/atomic_file.h"
 #include "util/error.h"
 
 namespace beamcast::app {
@@ -18,6 +19,9 @@ int cmd_compare(int argc, char** argv) {
   if (a.positional().size() != 2) throw Error(ErrorKind::Usage, "compare takes two EXR files: IMAGE REFERENCE");
   const std::string& image_path = a.positional()[0];
   const std::string& ref_path = a.positional()[1];
+  const auto json = a.get("--json"), csv = a.get("--csv");
+  for (const auto& p : {json, csv})
+    if (p) check_output_path(*p);
   Frame image = read_exr(image_path), ref = read_exr(ref_path);
   Metrics m = compare(image, ref);
   if (auto t = a.get("--temporal")) m.temporal_instability = temporal_instability(image, read_exr(*t));
@@ -35,8 +39,10 @@ int cmd_compare(int argc, char** argv) {
     std::printf("  warning: %llu pixels whose Z disagrees with A (finite Z without coverage or the reverse)\n",
                 static_cast<unsigned long long>(m.z_inconsistent));
   if (a.get("--temporal")) std::printf("  temporal instability %.6g\n", m.temporal_instability);
-  if (auto j = a.get("--json")) write_text_file(*j, to_json(m));
-  if (auto c = a.get("--csv")) write_text_file(*c, metrics_csv_header() + "\n" + to_csv_row(m) + "\n");
+  std::vector<std::pair<std::string, std::string>> files;  // replaced together
+  if (json) files.emplace_back(*json, to_json(m));
+  if (csv) files.emplace_back(*csv, metrics_csv_header() + "\n" + to_csv_row(m) + "\n");
+  write_text_files(files);
   return 0;
 }
 

@@ -13,6 +13,7 @@
 #include "cpu/reference_cache.h"
 #include "expr/expr.h"
 #include "scene/scene.h"
+#include "util/atomic_file.h"
 #include "util/cache.h"
 #include "util/error.h"
 #include "util/progress.h"
@@ -37,6 +38,7 @@ int cmd_reference(int argc, char** argv) {
 
   std::string stem = a.positional().empty() ? "default" : std::filesystem::path(a.positional()[0]).stem().string();
   std::string out = a.get("-o").value_or("out/" + stem + "-reference.exr");
+  check_output_path(out);  // before minutes of work, not after them
   const std::string root = a.has("--no-cache") ? std::string() : cache_dir();
 
   auto t0 = std::chrono::steady_clock::now();

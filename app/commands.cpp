@@ -4,18 +4,21 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <set>
 #include <sstream>
 #include <string_view>
 #include <type_traits>
+#include <utility>
+#include <vector>
 
 #include "app/args.h"
 #include "cpu/evaluate.h"
 #include "eval/device_eval.h"
+#include "image/image_io.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
+#include "util/atomic_file.h"
 #include "util/error.h"
 
 namespace beamcast::app {
@@ -28,6 +31,34 @@ static vk::ContextOptions context_options(const Args& a) {
 }
 
 static double parse_number(const std::string& s, const std::string& what);
+
+// --- render's outputs (docs/spec.md §7 "Outputs and caches") ----------------
+
+// The paths of -o, --exr and --stats, each checked before the render; two
+// flags naming one file would leave only the last of them.
+static void check_render_outputs(const Args& a, const std::string& png) {
+  std::vector<std::pair<std::string, std::string>> outs{{"-o", png}};
+  for (const char* flag : {"--exr", "--stats"})
+    if (auto p = a.get(flag)) outs.emplace_back(flag, *p);
+  for (size_t i = 0; i < outs.size(); ++i) {
+    check_output_path(outs[i].second);
+    for (size_t j = 0; j < i; ++j) {
+      std::error_code ec1, ec2;
+      if (std::filesystem::weakly_canonical(outs[i].second, ec1) == std::filesystem::weakly_canonical(outs[j].second, ec2))
+        throw Error(ErrorKind::Usage, outs[j].first + " and " + outs[i].first + " name the same file " + outs[i].second);
+    }
+  }
+}
+
+// All of them staged, then renamed together: a failure (a full disk while
+// writing the EXR) replaces none of them.
+static void write_render_outputs(const Args& a, const std::string& png, const RenderResult& r) {
+  OutputFiles files;
+  files.stage(png, encode_color_image(r.frame, png));
+  if (auto exr = a.get("--exr")) files.stage(*exr, encode_exr(r.frame));
+  if (auto st = a.get("--stats")) files.stage(*st, to_json(r.stats));
+  files.commit();
+}
 
 const char* const kRenderUsage =
     "usage: beamcast render [SCENE] [-o out.png] [--exr out.exr] [--stats out.json]\n"
@@ -131,23 +162,14 @@ int cmd_render(int argc, char** argv) {
 
   std::string stem = a.positional().empty() ? "default" : std::filesystem::path(a.positional()[0]).stem().string();
   std::string png = a.get("-o").value_or("out/" + stem + ".png");
+  check_render_outputs(a, png);  // an unwritable output fails before the render, not after it
 
   Expr checked = parse(scene.formula, scene.params);  // formula errors before any Vulkan work
   (void)checked;
   vk::Context ctx(context_options(a));
   Renderer renderer(ctx, scene, ro);
   RenderResult r = renderer.render(scene);
-  write_color_image(r.frame, png);
-  if (auto exr = a.get("--exr")) write_exr(r.frame, *exr);
-  if (auto st = a.get("--stats")) {
-    std::filesystem::path p(*st);
-    std::error_code ec;
-    if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path(), ec);
-    if (ec) throw Error(ErrorKind::Io, *st + ": cannot create its folder: " + ec.message());
-    std::ofstream out(*st);
-    out << to_json(r.stats);
-    if (!out) throw Error(ErrorKind::Io, *st + ": could not write the statistics");
-  }
+  write_render_outputs(a, png, r);
   const RenderStats& s = r.stats;
   double px = static_cast<double>(s.width) * s.height;
   std::printf("wrote %s (%dx%d, %d beam%s/pixel, method %s) on %s\n", png.c_str(), s.width, s.height,

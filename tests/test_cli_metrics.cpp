@@ -54,7 +54,7 @@ class CliMetrics : public ::testing::Test {
   size_t cached_files() const {
     size_t n = 0;
     std::error_code ec;
-    for (const auto& e : fs::directory_iterator(dir_ / "cache" / "reference", ec)) n += e.path().extension() == ".exr";
+    for (const auto& e : fs::directory_iterator(dir_ / "cache" / "reference", ec)) n += e.path().extension() == ".entry";
     return n;
   }
 

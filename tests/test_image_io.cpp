@@ -1,9 +1,10 @@
-// Frame output (DESIGN.md §2 "Outputs"): the EXR keeps all eight channels
+// Frame output (docs/spec.md §2 "Outputs"): the EXR keeps all eight channels
 // bit-exactly, the colour image holds 8-bit sRGB, and failures are Io errors.
 #include <gtest/gtest.h>
 
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "image/image_io.h"
+#include "util/atomic_file.h"
 #include "util/error.h"
 
 namespace {
@@ -191,6 +193,50 @@ TEST(ImageIo, ReadExrErrors) {
   const std::vector<float> px(12, 0.5f);
   ASSERT_TRUE(out->open(rgb, spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data()) && out->close());
   EXPECT_NE(io_error_message([&] { read_exr(rgb); }).find("no channel named A"), std::string::npos);
+}
+
+// Every format goes through util/atomic_file.h: a short write (the test hook,
+// as on a full disk) keeps the old file byte for byte and leaves no
+// temporary or scratch file.
+TEST(ImageIo, AFailedWriteKeepsTheOldFileInEveryFormat) {
+  const fs::path dir = out_dir() / "short";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  for (const char* name : {"a.png", "a.exr", "a.tif"}) {
+    SCOPED_TRACE(name);
+    const std::string path = (dir / name).string();
+    const bool exr = fs::path(path).extension() == ".exr";
+    auto write = [&](const Frame& f) { exr ? write_exr(f, path) : write_color_image(f, path); };
+    write(test_frame(3, 2));
+    std::ifstream in(path, std::ios::binary);
+    const std::string old((std::istreambuf_iterator<char>(in)), {});
+    for (int64_t limit : std::initializer_list<int64_t>{0, 7, static_cast<int64_t>(old.size())}) {
+      set_write_limit_for_testing(limit);
+      const std::string msg = io_error_message([&] { write(test_frame(9, 7)); });
+      set_write_limit_for_testing(-1);
+      EXPECT_EQ(msg.rfind(path + ": ", 0), 0u) << msg;
+      std::ifstream again(path, std::ios::binary);
+      EXPECT_EQ(std::string(std::istreambuf_iterator<char>(again), {}), old) << "limit " << limit;
+    }
+  }
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"a.exr", "a.png", "a.tif"}));
+}
+
+TEST(ImageIo, ExrBytesInMemoryRoundTripAndDamageIsAnIoError) {
+  const Frame f = test_frame(6, 4);
+  const std::string bytes = encode_exr(f, {{"key", "value"}});
+  ExrAttributes attrs;
+  const Frame g = decode_exr(bytes, "mem.exr", &attrs);
+  expect_bits_equal(f.rgba, g.rgba, "rgba");
+  expect_bits_equal(f.depth, g.depth, "depth");
+  expect_bits_equal(f.normal, g.normal, "normal");
+  EXPECT_EQ(attrs["key"], "value");
+  for (size_t n : {size_t{0}, size_t{10}, bytes.size() / 2, bytes.size() - 1})
+    EXPECT_NE(io_error_message([&] { decode_exr(bytes.substr(0, n), "mem.exr"); }).find("mem.exr"), std::string::npos)
+        << "cut at " << n;
 }
 
 TEST(ImageIo, MismatchedFrameIsRejected) {

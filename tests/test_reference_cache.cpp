@@ -1,9 +1,11 @@
 // The CPU reference's supporting parts: depth along a method's own rays
 // (ReferenceOptions::depth_rays_per_side), the on-disk cache keyed by
 // everything that determines the frame (engine/cpu/reference_cache.h; hits,
-// misses, corrupt, truncated and stale files, atomic writes), and the
+// misses, damaged entries of every kind, stale files, atomic writes), and the
 // terminal progress bar (engine/util/progress.h).
 #include <gtest/gtest.h>
+
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <bit>
@@ -19,6 +21,7 @@
 #include <vector>
 
 #include "cpu/reference_cache.h"
+#include "util/atomic_file.h"
 #include "util/cache.h"
 #include "util/progress.h"
 
@@ -138,7 +141,7 @@ TEST_F(ReferenceCache, SecondCallReadsTheFirstCallsFrame) {
   EXPECT_FALSE(hit);
   EXPECT_GT(progress_calls, 0);
   ASSERT_EQ(files().size(), 1u);  // no temporary left behind
-  EXPECT_EQ(files()[0].extension(), ".exr");
+  EXPECT_EQ(files()[0].extension(), ".entry");
   EXPECT_EQ(files()[0].string(), reference_cache_path(root_.string(), s, quick()));
   progress_calls = 0;
   const Frame b = cached_reference(s, quick(), root_.string(), [&](double) { ++progress_calls; }, &hit);
@@ -165,14 +168,27 @@ TEST_F(ReferenceCache, CorruptOrTruncatedFilesAreRecomputedAndReplaced) {
     bytes.assign(std::istreambuf_iterator<char>(in), {});
   }
   ASSERT_GT(bytes.size(), 200u);
+  std::string flipped = bytes;
+  flipped[bytes.size() / 2] = static_cast<char>(flipped[bytes.size() / 2] ^ 0x04);  // a pixel's bit
   const std::vector<std::string> damaged = {
       "not an image at all",
       bytes.substr(0, bytes.size() / 2),  // truncated mid-pixels
       bytes.substr(0, 40),                // truncated in the header
+      bytes.substr(0, bytes.size() - 8),  // only the checksum missing
+      flipped,
+      bytes + "trailing",
       "",
   };
-  for (size_t d = 0; d < damaged.size(); ++d) {
-    std::ofstream(path, std::ios::binary | std::ios::trunc) << damaged[d];
+  // And things that are not files: each must be read as a miss and replaced.
+  const size_t kFolder = damaged.size(), kPipe = damaged.size() + 1;
+  for (size_t d = 0; d <= kPipe; ++d) {
+    if (d == kFolder || d == kPipe) {
+      fs::remove_all(path);
+      if (d == kFolder) fs::create_directories(path / "inside");
+      else ASSERT_EQ(::mkfifo(path.c_str(), 0644), 0);
+    } else {
+      std::ofstream(path, std::ios::binary | std::ios::trunc) << damaged[d];
+    }
     bool hit = true;
     const Frame f = cached_reference(s, quick(), root_.string(), {}, &hit);
     EXPECT_FALSE(hit) << "damage " << d;
@@ -180,7 +196,24 @@ TEST_F(ReferenceCache, CorruptOrTruncatedFilesAreRecomputedAndReplaced) {
     // Replaced by a good file: the next call reads it.
     cached_reference(s, quick(), root_.string(), {}, &hit);
     EXPECT_TRUE(hit) << "damage " << d;
+    EXPECT_EQ(files().size(), 1u) << "damage " << d;
   }
+}
+
+TEST_F(ReferenceCache, AFailedWriteReturnsTheFrameAndKeepsTheOldEntry) {
+  const Scene s = small_sphere();
+  const Frame good = cached_reference(s, quick(), root_.string());
+  const fs::path path = reference_cache_path(root_.string(), s, quick());
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << "damaged";
+  set_write_limit_for_testing(64);  // a full disk: the entry cannot be rewritten
+  bool hit = true;
+  const Frame f = cached_reference(s, quick(), root_.string(), {}, &hit);
+  set_write_limit_for_testing(-1);
+  EXPECT_FALSE(hit);
+  expect_same_frame(f, good);
+  ASSERT_EQ(files().size(), 1u);  // no temporary left behind
+  std::ifstream in(path, std::ios::binary);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "damaged");
 }
 
 TEST_F(ReferenceCache, AFileMadeForAnotherKeyIsNotUsed) {

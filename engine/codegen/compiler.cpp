@@ -7,11 +7,9 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <mutex>
 #include <sstream>
 #include <cstring>
-#include <unistd.h>
 
 #include "util/cache.h"
 #include "util/error.h"
@@ -57,26 +55,26 @@ CompileResult compile_compute(const std::string& glsl, const std::string& name) 
   std::string version = std::to_string(glslang::GetVersion().major) + "." +
                         std::to_string(glslang::GetVersion().minor) + "." +
                         std::to_string(glslang::GetVersion().patch);
-  uint64_t key = fnv1a(glsl.data(), glsl.size(), fnv1a(version.data(), version.size()));
-  std::string dir = cache_dir();
-  fs::path cached;
+  // The full key text is stored in the entry, so a hash collision recompiles.
+  const std::string key_text = "glslang " + version + "\n" + glsl;
+  const uint64_t key = fnv1a(glsl.data(), glsl.size(), fnv1a(version.data(), version.size()));
+  const std::string dir = cache_dir();
+  std::string cached;
   if (!dir.empty()) {
-    char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(key));
-    cached = fs::path(dir) / "spirv" / (std::string(hex) + ".spv");
-    std::ifstream in(cached, std::ios::binary);
-    if (in) {
-      std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
-      if (!bytes.empty() && bytes.size() % 4 == 0) {
-        r.spirv.resize(bytes.size() / 4);
-        std::memcpy(r.spirv.data(), bytes.data(), bytes.size());
-        if (r.spirv[0] == 0x07230203u) {  // the SPIR-V magic number
-          r.from_cache = true;
-          r.ms = elapsed();
-          return r;
-        }
-        r.spirv.clear();
+    cached = (fs::path(dir) / "spirv" / (hex64(key) + ".entry")).string();
+    // A damaged entry (truncated, a flipped byte, unreadable) is recompiled
+    // and replaced below; even a whole one must hold SPIR-V, since the driver
+    // trusts what it is given.
+    CacheEntry e = read_cache_entry(cached, key_text);
+    if (e.status == CacheStatus::Hit && !e.payload.empty() && e.payload.size() % 4 == 0) {
+      r.spirv.resize(e.payload.size() / 4);
+      std::memcpy(r.spirv.data(), e.payload.data(), e.payload.size());
+      if (r.spirv[0] == 0x07230203u) {  // the SPIR-V magic number
+        r.from_cache = true;
+        r.ms = elapsed();
+        return r;
       }
+      r.spirv.clear();
     }
   }
 
@@ -100,17 +98,9 @@ CompileResult compile_compute(const std::string& glsl, const std::string& name) 
   opt.disableOptimizer = true;  // spirv-opt adds compile time and gains nothing on lavapipe (docs/spec.md §6)
   glslang::GlslangToSpv(*program.getIntermediate(EShLangCompute), r.spirv, &opt);
 
-  if (!cached.empty()) {
-    std::error_code ec;
-    fs::create_directories(cached.parent_path(), ec);
-    fs::path tmp = cached;
-    tmp += ".tmp" + std::to_string(::getpid());
-    {
-      std::ofstream out(tmp, std::ios::binary);
-      out.write(reinterpret_cast<const char*>(r.spirv.data()), static_cast<std::streamsize>(r.spirv.size() * 4));
-    }
-    fs::rename(tmp, cached, ec);  // atomic: concurrent runs never see half a file
-  }
+  if (!cached.empty())  // whole or absent; a failed write only costs the next run a compile
+    write_cache_entry(cached, key_text,
+                      std::string_view(reinterpret_cast<const char*>(r.spirv.data()), r.spirv.size() * 4));
   r.ms = elapsed();
   return r;
 }

@@ -1,11 +1,8 @@
 // The on-disk cache of CPU reference frames (see reference_cache.h).
 #include "cpu/reference_cache.h"
 
-#include <atomic>
 #include <cstdio>
 #include <filesystem>
-
-#include <unistd.h>
 
 #include "util/cache.h"
 #include "util/error.h"
@@ -13,8 +10,6 @@
 namespace beamcast {
 namespace fs = std::filesystem;
 namespace {
-
-constexpr const char* kKeyAttribute = "reference_key";
 
 std::string num(double v) {
   char buf[32];
@@ -50,7 +45,7 @@ std::string reference_cache_key(const Scene& s, const ReferenceOptions& o) {
 
 std::string reference_cache_path(const std::string& cache_root, const Scene& scene, const ReferenceOptions& opts) {
   const std::string key = reference_cache_key(scene, opts);
-  return (fs::path(cache_root) / "reference" / (hex64(fnv1a(key.data(), key.size())) + ".exr")).string();
+  return (fs::path(cache_root) / "reference" / (hex64(fnv1a(key.data(), key.size())) + ".entry")).string();
 }
 
 Frame cached_reference(const Scene& scene, const ReferenceOptions& opts, const std::string& cache_root,
@@ -58,39 +53,26 @@ Frame cached_reference(const Scene& scene, const ReferenceOptions& opts, const s
   if (from_cache) *from_cache = false;
   if (cache_root.empty()) return render_reference(scene, opts, {}, progress);
   const std::string key = reference_cache_key(scene, opts);
-  const fs::path path = reference_cache_path(cache_root, scene, opts);
+  const std::string path = reference_cache_path(cache_root, scene, opts);
 
-  // Use the file only if it reads completely and was made for this very key.
-  std::error_code ec;
-  if (fs::exists(path, ec)) {
+  // Use the entry only if it is whole (length and checksum) and was made for
+  // this very key; anything else is recomputed and replaced below.
+  const CacheEntry e = read_cache_entry(path, key);
+  if (e.status == CacheStatus::Hit) {
     try {
-      ExrAttributes attrs;
-      Frame f = read_exr(path.string(), &attrs);
-      auto it = attrs.find(kKeyAttribute);
-      if (it != attrs.end() && it->second == key && f.width == scene.image.width &&
-          f.height == scene.image.height) {
+      Frame f = decode_exr(e.payload, path);
+      if (f.width == scene.image.width && f.height == scene.image.height) {
         if (from_cache) *from_cache = true;
         return f;
       }
-    } catch (const std::exception&) {
-      // Corrupt or truncated: recompute below and replace it.
+    } catch (const Error&) {
+      // A whole entry that is not a frame (written by another version): recompute.
     }
   }
 
   Frame f = render_reference(scene, opts, {}, progress);
-
-  // Write to a name unique to this process and call, then rename into place.
-  // The temporary keeps the .exr extension: OpenImageIO picks the format by it.
-  static std::atomic<unsigned> counter{0};
-  fs::path tmp = path;
-  tmp.replace_extension(".tmp" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".exr");
-  try {
-    write_exr(f, tmp.string(), ExrAttributes{{kKeyAttribute, key}});
-    fs::rename(tmp, path, ec);
-    if (ec) fs::remove(tmp, ec);
-  } catch (const Error&) {
-    fs::remove(tmp, ec);  // an unwritable cache only costs the next run a recompute
-  }
+  // Whole or absent; an unwritable cache only costs the next run a recompute.
+  write_cache_entry(path, key, encode_exr(f));
   return f;
 }
 

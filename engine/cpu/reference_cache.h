@@ -11,11 +11,13 @@
 // render method and its knobs, and the thread count (the result does not
 // depend on it). Doubles enter the key in round-trip form (%.17g).
 //
-// A file is <cache>/reference/<FNV-1a 64 of the key, hex>.exr with the full
-// key text stored in its header; on a read the text must match, so a hash
-// collision or a stale file is recomputed, never used. Files are written to a
-// temporary name and renamed into place (atomic on POSIX), so concurrent runs
-// never see half a file; a corrupt or truncated file is ignored and replaced.
+// An entry is <cache>/reference/<FNV-1a 64 of the key, hex>.entry, in the
+// format of util/cache.h: the full key text, the frame as EXR bytes, their
+// lengths and a checksum. On a read the key text must match, so a hash
+// collision or a stale file is recomputed, never used; a truncated, damaged
+// or unreadable entry is recomputed and replaced. Entries are written to a
+// temporary name and renamed into place, so concurrent runs never see half a
+// file.
 #pragma once
 #include <functional>
 #include <string>

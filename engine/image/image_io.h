@@ -4,6 +4,7 @@
 #pragma once
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace beamcast {
@@ -21,11 +22,20 @@ struct Frame {
 float linear_to_srgb(float v);
 
 // Writes the colour image (RGB, 8-bit, sRGB-encoded; alpha dropped: the colour
-// is already composited). Throws Error(ErrorKind::Io) naming the path.
+// is already composited). Throws Error(ErrorKind::Io) naming the path. Like
+// every write here, whole or absent (util/atomic_file.h): on a failure an
+// existing file at `path` is left as it was.
 void write_color_image(const Frame& f, const std::string& path);
 
 // Writes the float32 EXR with channels R G B A Z N.X N.Y N.Z (linear).
 void write_exr(const Frame& f, const std::string& path);
+
+// The bytes those functions write, for a command that writes several outputs
+// together (OutputFiles of util/atomic_file.h). The colour image's format
+// follows `path`'s extension; nothing is written to `path` (except by a
+// format OpenImageIO cannot encode to memory: a scratch file beside it,
+// removed).
+std::string encode_color_image(const Frame& f, const std::string& path);
 
 // Reads an EXR written by write_exr back (for tests and tools). Throws
 // Error(Io) naming the path for a missing, unreadable or truncated file or a
@@ -38,5 +48,8 @@ Frame read_exr(const std::string& path);
 using ExrAttributes = std::map<std::string, std::string>;
 void write_exr(const Frame& f, const std::string& path, const ExrAttributes& attributes);
 Frame read_exr(const std::string& path, ExrAttributes* attributes);
+std::string encode_exr(const Frame& f, const ExrAttributes& attributes = {});
+// Reads EXR bytes held in memory (a cache entry's payload); `name` for messages.
+Frame decode_exr(std::string_view bytes, const std::string& name, ExrAttributes* attributes = nullptr);
 
 }  // namespace beamcast

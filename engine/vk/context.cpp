@@ -313,11 +313,12 @@ Context::Context(const ContextOptions& opts)
   pool_ = CommandPoolHandle(device(), pool);
 
   // Pipeline cache: start from the last run's data (the driver ignores
-  // data from another device or driver version: its header says which).
-  std::vector<char> data;
+  // data from another device or driver version: its header says which). A
+  // damaged entry (util/cache.h: lengths and a checksum) starts empty.
+  std::string data;
   if (std::string path = cache_path(); !path.empty()) {
-    std::ifstream in(path, std::ios::binary);
-    if (in) data.assign(std::istreambuf_iterator<char>(in), {});
+    CacheEntry e = read_cache_entry(path, "vulkan pipelines " + info_.name + " " + info_.driver);
+    if (e.status == CacheStatus::Hit) data = std::move(e.payload);
   }
   VkPipelineCacheCreateInfo cci{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
   cci.initialDataSize = data.size();
@@ -348,13 +349,7 @@ Context::~Context() {
   if (vkGetPipelineCacheData(device(), cache_.get(), &size, data.data()) != VK_SUCCESS) return;
   std::string path = cache_path();
   if (path.empty()) return;
-  std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out.write(data.data(), static_cast<std::streamsize>(size));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
+  write_cache_entry(path, "vulkan pipelines " + info_.name + " " + info_.driver, std::string_view(data.data(), size));
 }
 
 uint32_t Context::find_memory(uint32_t type_bits, VkMemoryPropertyFlags want) const {
