@@ -34,19 +34,25 @@ static double parse_number(const std::string& s, const std::string& what);
 
 // --- render's outputs (docs/spec.md §7 "Outputs and caches") ----------------
 
-// The paths of -o, --exr and --stats, each checked before the render; two
-// flags naming one file would leave only the last of them.
+// Whether two output paths name one regular file (which would keep only the
+// last output written to it); a stream such as /dev/null may take several.
+static bool same_file(const std::string& x, const std::string& y) {
+  std::error_code e1, e2;
+  const std::filesystem::path px = std::filesystem::weakly_canonical(x, e1), py = std::filesystem::weakly_canonical(y, e2);
+  if (e1 || e2 || px != py) return false;
+  return !std::filesystem::exists(px, e1) || std::filesystem::is_regular_file(px, e1);
+}
+
+// The paths of -o, --exr and --stats, each checked before the render.
 static void check_render_outputs(const Args& a, const std::string& png) {
   std::vector<std::pair<std::string, std::string>> outs{{"-o", png}};
   for (const char* flag : {"--exr", "--stats"})
     if (auto p = a.get(flag)) outs.emplace_back(flag, *p);
   for (size_t i = 0; i < outs.size(); ++i) {
     check_output_path(outs[i].second);
-    for (size_t j = 0; j < i; ++j) {
-      std::error_code ec1, ec2;
-      if (std::filesystem::weakly_canonical(outs[i].second, ec1) == std::filesystem::weakly_canonical(outs[j].second, ec2))
+    for (size_t j = 0; j < i; ++j)
+      if (same_file(outs[i].second, outs[j].second))
         throw Error(ErrorKind::Usage, outs[j].first + " and " + outs[i].first + " name the same file " + outs[i].second);
-    }
   }
 }
 

@@ -464,6 +464,9 @@ TEST_F(CliOutputs, EveryRenderOutputIsCheckedBeforeTheRender) {
   const test::CliOutcome same = run(render_args(16, {"-o", path("x.png"), "--stats", "./x.png"}));
   EXPECT_EQ(same.code, 2) << same.describe();
   EXPECT_TRUE(contains(same.err, "same file")) << same.describe();
+  const test::CliOutcome discard = run(render_args(16, {"-o", path("x.png"), "--exr", "/dev/null", "--stats", "/dev/null"}));
+  EXPECT_EQ(discard.code, 0) << discard.describe();
+  EXPECT_TRUE(fs::is_character_file("/dev/null"));
 }
 
 TEST_F(CliOutputs, StatsToStdoutFollowTheRedirection) {
@@ -492,6 +495,25 @@ TEST_F(CliOutputs, ARenderAfterTheSpirvCacheWasDamagedSucceedsAndRepairsIt) {
     const test::CliOutcome healed = run(render_args(16, {"-o", path("a.png")}));
     ASSERT_EQ(healed.code, 0) << healed.describe();
     EXPECT_TRUE(contains(healed.out, "SPIR-V from cache")) << healed.describe();
+  }
+}
+
+// The device's pipeline cache (vk/context.cpp) is an entry of the same
+// format: a folder in its place was an internal error on every run.
+TEST_F(CliOutputs, ARenderAfterThePipelineCacheWasDamagedSucceedsAndRepairsIt) {
+  ASSERT_EQ(run(render_args(16, {"-o", path("a.png")})).code, 0);
+  std::vector<fs::path> caches;
+  for (const auto& e : fs::directory_iterator(dir_ / "cache"))
+    if (e.path().filename().string().rfind("pipelines-", 0) == 0) caches.push_back(e.path());
+  ASSERT_EQ(caches.size(), 1u);
+  const auto all = damages();
+  for (const char* what : {"a flipped byte", "a folder in its place", "a pipe in its place"}) {
+    SCOPED_TRACE(what);
+    all.at(what)(caches[0]);
+    const test::CliOutcome r = run(render_args(16, {"-o", path("a.png")}));
+    ASSERT_EQ(r.code, 0) << r.describe();
+    EXPECT_TRUE(fs::is_regular_file(caches[0]));
+    EXPECT_EQ(read_cache_entry(caches[0].string(), "").status, CacheStatus::OtherKey);  // whole again
   }
 }
 
