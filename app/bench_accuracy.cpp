@@ -274,6 +274,7 @@ int cmd_bench_accuracy(int argc, char** argv) {
   for (const std::string& p : suite.scenes) scenes.push_back(load_scene(p));
   for (const char* ext : {".json", ".csv"}) check_output_path(out + "/" + suite.name + ext);
   if (!images.empty()) check_output_path(images + "/" + suite.name + "_ref.exr");
+  if (auto md = a.get("--results-md")) check_output_path(*md);  // written by the chart script, after the work
 
   vk::ContextOptions co;
   co.device = a.get("--device").value_or("");

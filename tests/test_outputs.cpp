@@ -573,6 +573,10 @@ TEST_F(CliOutputs, BenchmarksCheckTheirOutputsBeforeMeasuring) {
   expect_io_error(run({"bench", "--suite", "tiny", "--scenes", std::string(BC_SOURCE_DIR) + "/scenes", "--out",
                        path("blocker")}),
                   path("blocker"));
+  expect_io_error(run({"bench", "--suite", "tiny", "--scenes", std::string(BC_SOURCE_DIR) + "/scenes", "--out",
+                       path("ok"), "--results-md", "/proc/nope/r.md"}),
+                  "/proc/nope/r.md");
+  EXPECT_FALSE(fs::exists(dir_ / "ok"));
   expect_io_error(run({"bench", "--suite", "methods", "--scenes", std::string(BC_SOURCE_DIR) + "/scenes", "--out",
                        path("blocker")}),
                   path("blocker"));

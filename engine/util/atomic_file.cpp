@@ -102,8 +102,8 @@ int descriptor_of(const std::string& path) {
   if (p == "/dev/stderr") return 2;
   for (const char* prefix : {"/dev/fd/", "/proc/self/fd/"}) {
     const std::string pre = prefix;
-    if (p.size() > pre.size() && p.compare(0, pre.size(), pre) == 0 &&
-        p.find_first_not_of("0123456789", pre.size()) == std::string::npos)
+    if (p.size() > pre.size() && p.size() <= pre.size() + 9 && p.compare(0, pre.size(), pre) == 0 &&
+        p.find_first_not_of("0123456789", pre.size()) == std::string::npos)  // 9 digits: an int
       return std::atoi(p.c_str() + pre.size());
   }
   return -1;
