@@ -1,7 +1,7 @@
 // The on-disk cache shared by every part of the engine that keeps results
-// between runs (SPIR-V in codegen/, CPU reference frames in cpu/): where it
-// lives, the hash that names entries, and the entry format that lets a
-// damaged entry be told from a good one.
+// between runs (SPIR-V in codegen/, the device pipeline cache in vk/, CPU
+// reference frames in cpu/): where it lives, the hash that names entries,
+// and the entry format that tells a damaged entry from a good one.
 #pragma once
 #include <cstddef>
 #include <cstdint>
