@@ -1,10 +1,18 @@
-// A small command-line reader: positional arguments and --flags with values.
+// A small command-line reader (positional arguments and --flags with values),
+// and the command lines of render, eval and reference parsed into what each
+// command needs without doing any of its work, so that a test or the fuzzer
+// (fuzz/fuzz_cli.cpp) can run them alone. Every problem is a usage error
+// (ErrorKind::Usage, exit 2) that names its flag.
 #pragma once
+#include <array>
+#include <functional>
 #include <map>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
+
+#include "scene/scene.h"
 
 namespace beamcast::app {
 
@@ -15,12 +23,67 @@ class Args {
   const std::vector<std::string>& positional() const { return positional_; }
   std::optional<std::string> get(const std::string& flag) const;
   bool has(const std::string& sw) const { return switches_.count(sw) > 0; }
-  int get_int(const std::string& flag, int fallback) const;
+  // The flag's value as an int from lo to hi, or `fallback` when the flag is absent.
+  int get_int(const std::string& flag, int fallback, int lo = -2147483647, int hi = 2147483647) const;
+  // The flag's value as a finite number, or `fallback` when the flag is absent.
+  double get_number(const std::string& flag, double fallback) const;
 
  private:
   std::vector<std::string> positional_;
   std::map<std::string, std::string> values_;
   std::set<std::string> switches_;
 };
+
+// `text` as a finite double, all of it (no leading blanks, no trailing junk);
+// otherwise a usage error naming `what`.
+double parse_number(const std::string& text, const std::string& what);
+
+// How a scene file named on the command line is read: load_scene, or a
+// stand-in that touches no file (the fuzzer).
+using SceneLoader = std::function<Scene(const std::string& path)>;
+
+// The scene a command works on: the positional scene file (or the built-in
+// default) with --expr, --width, --height and --bpp applied. A bad override
+// is blamed on its flag, not on the file. `command` names the command in
+// messages.
+Scene scene_from_args(const Args& a, const char* command, const SceneLoader& load = load_scene);
+
+// `beamcast render ...`: the flags, the scene with every flag applied and
+// checked (validate_scene), and the evaluator's choices.
+struct RenderCommandLine {
+  Args args;
+  enum class Help { None, Usage, KnobsMarkdown } help = Help::None;
+  Scene scene;  // unset when help is asked for
+  bool widen_exact = false;
+  bool affine = true;
+};
+RenderCommandLine parse_render_command_line(int argc, char** argv, const SceneLoader& load = load_scene);
+
+// `beamcast eval --expr F --box ...`: the box's bounds rounded outward to
+// the evaluator's precision (docs/spec.md §2 "Command line"): to doubles with
+// --cpu, else to floats.
+struct EvalCommandLine {
+  Args args;
+  std::string formula;
+  bool cpu = false;
+  std::array<double, 6> box{};  // x0 x1 y0 y1 z0 z1; each a float unless cpu
+};
+EvalCommandLine parse_eval_command_line(int argc, char** argv);
+
+// A decimal bound rounded outward: `lower` rounds towards -inf, else towards
+// +inf; to a float when `to_float`, else to a double. A bound beyond the
+// precision's range is a usage error naming `what`.
+double outward_bound(const std::string& text, bool lower, bool to_float, const std::string& what);
+
+// `beamcast reference ...`: the scene, rays per side and worker threads.
+inline constexpr int kMaxRaysPerSide = 64;  // 4096 rays per pixel buy nothing a test could see
+inline constexpr int kMaxThreads = 256;     // past any machine's cores; each thread costs a stack
+struct ReferenceCommandLine {
+  Args args;
+  Scene scene;
+  std::optional<int> rays_per_side;  // unset: the scene's default
+  int threads = 0;                   // 0: all cores
+};
+ReferenceCommandLine parse_reference_command_line(int argc, char** argv, const SceneLoader& load = load_scene);
 
 }  // namespace beamcast::app

@@ -19,20 +19,13 @@
 
 namespace beamcast::app {
 
-// Rays per side beyond 64 (4096 per pixel) buy nothing a test could see and
-// take hours at 512².
-static constexpr int kMaxRaysPerSide = 64;
-
 int cmd_reference(int argc, char** argv) {
-  Args a(argc, argv, 2, {"-o", "--rays", "--width", "--height", "--bpp", "--expr", "--threads"}, {"--no-cache"});
-  Scene scene = scene_from_args(a, "reference");
-  validate_scene(scene);
+  ReferenceCommandLine cl = parse_reference_command_line(argc, argv);
+  const Args& a = cl.args;
+  const Scene& scene = cl.scene;
   ReferenceOptions ro = reference_options_for(scene);  // depth along the rays a --bpp render samples
-  ro.rays_per_side = a.get_int("--rays", ro.rays_per_side);
-  if (ro.rays_per_side < 1 || ro.rays_per_side > kMaxRaysPerSide)
-    throw Error(ErrorKind::Usage, "--rays expects 1 to " + std::to_string(kMaxRaysPerSide) + " (rays per side of a pixel)");
-  ro.threads = a.get_int("--threads", 0);
-  if (ro.threads < 0) throw Error(ErrorKind::Usage, "--threads expects a count >= 0 (0: all cores)");
+  ro.rays_per_side = cl.rays_per_side.value_or(ro.rays_per_side);
+  ro.threads = cl.threads;
   parse(scene.formula, scene.params);  // formula errors before any work
 
   std::string stem = a.positional().empty() ? "default" : std::filesystem::path(a.positional()[0]).stem().string();

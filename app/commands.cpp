@@ -27,8 +27,6 @@ static vk::ContextOptions context_options(const Args& a) {
   return o;
 }
 
-static double parse_number(const std::string& s, const std::string& what);
-
 const char* const kRenderUsage =
     "usage: beamcast render [SCENE] [-o out.png] [--exr out.exr] [--stats out.json]\n"
     "                       [--width N] [--height N] [--bpp 1|4] [--expr F]\n"
@@ -46,88 +44,22 @@ std::string knob_flags_usage() {
   return s;
 }
 
-namespace {
-
-bool parse_bool(const std::string& s, const std::string& flag) {
-  if (s == "true" || s == "on" || s == "1") return true;
-  if (s == "false" || s == "off" || s == "0") return false;
-  throw Error(ErrorKind::Usage, flag + ": expects true or false, got '" + s + "'");
-}
-
-// A knob's flag read as the scene holds the knob (KnobSetting), range checked
-// here so that a bad value is blamed on the flag.
-template <class S>
-S knob_flag(const Args& a, Knob knob) {
-  const KnobInfo& k = knob_info(knob);
-  const std::string flag(k.flag), text = *a.get(flag);
-  S v{};
-  if constexpr (std::is_same_v<S, bool>) v = parse_bool(text, flag);
-  else if constexpr (std::is_same_v<S, int>) v = a.get_int(flag, 0);
-  else v = parse_number(text, flag);
-  const std::string problem = knob_problem(k, static_cast<double>(v));
-  if (!problem.empty()) throw Error(ErrorKind::Usage, flag + ": " + problem);
-  return v;
-}
-
-// Each knob flag given overrides the scene's key.
-void apply_knob_flags(const Args& a, RenderSettings& rs) {
-#define BC_KNOB(name, owner, type, def, lo, hi, rule, methods, flag, ...) \
-  if (!std::string_view(flag).empty() && a.get(flag)) rs.name = knob_flag<KnobSetting<type>>(a, Knob::name);
-#include "scene/knobs.def"
-#undef BC_KNOB
-}
-
-}  // namespace
-
-Scene scene_from_args(const Args& a, const char* command) {
-  if (a.positional().size() > 1) throw Error(ErrorKind::Usage, std::string(command) + " takes at most one scene file");
-  Scene scene = a.positional().empty() ? default_scene() : load_scene(a.positional()[0]);
-  if (auto f = a.get("--expr")) scene.formula = *f;
-  auto side = [&](const char* flag, int& v) {
-    if (!a.get(flag)) return;
-    v = a.get_int(flag, v);
-    if (v < 1 || v > kMaxImageSide)
-      throw Error(ErrorKind::Usage, std::string(flag) + " must be from 1 to " + std::to_string(kMaxImageSide) +
-                                        ", got " + std::to_string(v));
-  };
-  side("--width", scene.image.width);
-  side("--height", scene.image.height);
-  if (a.get("--bpp")) {
-    scene.image.beams_per_pixel = a.get_int("--bpp", 1);
-    if (scene.image.beams_per_pixel != 1 && scene.image.beams_per_pixel != 4)
-      throw Error(ErrorKind::Usage, "--bpp must be 1 or 4, got " + std::to_string(scene.image.beams_per_pixel));
-  }
-  return scene;
-}
-
 int cmd_render(int argc, char** argv) {
-  std::set<std::string> flags{"-o",     "--exr",  "--stats", "--width", "--height", "--bpp",
-                              "--method", "--expr", "--widen", "--form",  "--device"};
-  for (const KnobInfo& k : kKnobs)
-    if (!k.flag.empty()) flags.insert(std::string(k.flag));
-  Args a(argc, argv, 2, flags, {"--validate", "--help", "-h", "--help-knobs-markdown"});
-  if (a.has("--help") || a.has("-h")) {
+  RenderCommandLine cl = parse_render_command_line(argc, argv);
+  const Args& a = cl.args;
+  if (cl.help == RenderCommandLine::Help::Usage) {
     std::fputs(kRenderUsage, stdout);
     std::fputs(knobs_help().c_str(), stdout);
     return 0;
   }
-  if (a.has("--help-knobs-markdown")) {
+  if (cl.help == RenderCommandLine::Help::KnobsMarkdown) {
     std::fputs(knobs_markdown().c_str(), stdout);
     return 0;
   }
-  Scene scene = scene_from_args(a, "render");
-  // Flags override the scene's [render] keys, each checked as it is read.
-  RenderSettings& rs = scene.render;
-  if (auto m = a.get("--method")) rs.method = method_by_name(*m);
-  apply_knob_flags(a, rs);
-  validate_scene(scene);
+  Scene& scene = cl.scene;
   RenderOptions ro = render_options(scene);
-  std::string widen = a.get("--widen").value_or("fast");
-  if (widen != "fast" && widen != "exact") throw Error(ErrorKind::Usage, "--widen expects fast or exact");
-  ro.widen_exact = widen == "exact";
-  std::string form = a.get("--form").value_or("affine");
-  if (form != "affine" && form != "mean-value") throw Error(ErrorKind::Usage, "--form expects affine or mean-value");
-  ro.affine = form == "affine";
+  ro.widen_exact = cl.widen_exact;
+  ro.affine = cl.affine;
 
   std::string stem = a.positional().empty() ? "default" : std::filesystem::path(a.positional()[0]).stem().string();
   std::string png = a.get("-o").value_or("out/" + stem + ".png");
@@ -160,38 +92,12 @@ int cmd_render(int argc, char** argv) {
   return 0;
 }
 
-static double parse_number(const std::string& s, const std::string& what) {
-  char* end = nullptr;
-  double v = std::strtod(s.c_str(), &end);
-  if (end == s.c_str() || *end != '\0' || !std::isfinite(v))
-    throw Error(ErrorKind::Usage, what + ": '" + s + "' is not a finite number");
-  return v;
-}
-
 int cmd_eval(int argc, char** argv) {
-  Args a(argc, argv, 2, {"--expr", "--box", "--device"}, {"--cpu", "--validate"});
-  auto f = a.get("--expr");
-  auto box = a.get("--box");
-  if (!f || !box) throw Error(ErrorKind::Usage, "eval needs --expr F and --box x0,x1,y0,y1,z0,z1");
-  std::vector<float> v;
-  std::stringstream ss(*box);
-  std::string item;
-  const char* names[] = {"x0", "x1", "y0", "y1", "z0", "z1"};
-  while (std::getline(ss, item, ',')) {
-    if (v.size() >= 6) throw Error(ErrorKind::Usage, "--box takes exactly 6 numbers");
-    double d = parse_number(item, std::string("--box ") + names[v.size()]);
-    float fl = static_cast<float>(d);
-    if (static_cast<double>(fl) != d || !std::isfinite(fl))
-      throw Error(ErrorKind::Usage, std::string("--box ") + names[v.size()] + ": " + item +
-                                        " is not exactly a float; the device evaluates boxes of floats");
-    v.push_back(fl);
-  }
-  if (v.size() != 6) throw Error(ErrorKind::Usage, "--box takes exactly 6 numbers, got " + std::to_string(v.size()));
-  for (int i = 0; i < 3; ++i)
-    if (!(v[2 * i] <= v[2 * i + 1]))
-      throw Error(ErrorKind::Usage, std::string("--box: ") + names[2 * i] + " > " + names[2 * i + 1]);
-  Expr e = parse(*f);
-  if (a.has("--cpu")) {
+  const EvalCommandLine cl = parse_eval_command_line(argc, argv);
+  const Args& a = cl.args;
+  const std::array<double, 6>& v = cl.box;
+  Expr e = parse(cl.formula);
+  if (cl.cpu) {
     Interval r = eval_interval(e, {v[0], v[1]}, {v[2], v[3]}, {v[4], v[5]});
     if (r.is_empty()) std::printf("empty\n");
     else std::printf("[%.17g, %.17g]\n", r.lo, r.hi);
@@ -199,7 +105,9 @@ int cmd_eval(int argc, char** argv) {
   }
   vk::Context ctx(context_options(a));
   DeviceEvaluator ev(ctx, e, Evaluator::Interval);
-  glm::vec2 r = ev.intervals({Box{{v[0], v[2], v[4]}, {v[1], v[3], v[5]}}})[0];
+  // Each bound is a float already (parse_eval_command_line).
+  auto fl = [&](int i) { return static_cast<float>(v[i]); };
+  glm::vec2 r = ev.intervals({Box{{fl(0), fl(2), fl(4)}, {fl(1), fl(3), fl(5)}}})[0];
   if (!(r.x <= r.y)) std::printf("empty\n");
   else std::printf("[%.9g, %.9g]\n", static_cast<double>(r.x), static_cast<double>(r.y));
   ctx.check_validation();
@@ -208,6 +116,7 @@ int cmd_eval(int argc, char** argv) {
 
 int cmd_devices(int argc, char** argv) {
   Args a(argc, argv, 2, {}, {});
+  if (!a.positional().empty()) throw Error(ErrorKind::Usage, "devices takes no arguments, got '" + a.positional()[0] + "'");
   auto devs = vk::Context::list_devices();
   if (devs.empty()) {
     std::printf("no Vulkan devices (install mesa-vulkan-drivers for the software device, lavapipe)\n");

@@ -4,12 +4,7 @@
 #include "scene/scene.h"
 
 namespace beamcast::app {
-class Args;
-// The scene a command works on: the positional scene file (or the built-in
-// default) with --expr, --width, --height and --bpp applied. A bad override
-// is blamed on its flag, not on the file. `command` names the command in
-// messages.
-Scene scene_from_args(const Args& a, const char* command);
+// scene_from_args and the parsing of each command line: app/args.h.
 // "[--samples N] [--depth-tol T] ...": the knob flags of `render`, from
 // scene/knobs.def, for the top-level usage.
 std::string knob_flags_usage();

@@ -27,7 +27,7 @@ static const std::string kUsage =
     "                 [--save-images DIR] [--no-cache]   speed against accuracy, with charts\n"
     "  beamcast bench-eval [--boxes N] [--repeat N] [--out FILE]   interval evaluations/s\n"
     "  beamcast reference [SCENE] [-o out.exr] [--rays N] [--bpp 1|4] [--no-cache] [--width N] [--height N]\n"
-    "                     [--expr F]   the CPU reference (A, Z, N), cached\n"
+    "                     [--expr F] [--threads N]   the CPU reference (A, Z, N), cached; --threads 0..256 (0: all cores)\n"
     "  beamcast compare IMAGE.exr REFERENCE.exr [--json out.json] [--csv out.csv] [--temporal IMAGE2.exr]\n";
 
 int main(int argc, char** argv) {

@@ -284,8 +284,27 @@ TEST_F(CliEval, BadBoxes) {
   expect_error(run({"eval", "--expr", "x", "--box", "-1,2,0,0,0", "--validate"}), 2, {"6 numbers"});
   expect_error(run({"eval", "--expr", "x", "--box", "-1,abc,0,0,0,0", "--validate"}), 2, {"x1", "abc", "number"});
   expect_error(run({"eval", "--expr", "x", "--box", "2,1,0,0,0,0", "--validate"}), 2, {"x0 > x1"});
-  expect_error(run({"eval", "--expr", "x", "--box", "0.1,1,0,0,0,0", "--validate"}), 2, {"0.1", "float"});
   expect_error(run({"eval", "--expr", "x", "--box", "0,1e39,0,0,0,0", "--validate"}), 2, {"x1"});
+}
+
+// A decimal bound is rounded outward to a float (docs/spec.md §2): the box
+// holds [-1.1, 1.1], and each bound printed is a float.
+TEST_F(CliEval, BoxRoundsOutwardToFloats) {
+  Result r = run({"eval", "--expr", "x", "--box", "-1.1,1.1,0,0,0,0", "--validate"});
+  ASSERT_EQ(r.code(), 0) << r.describe();
+  Enclosure e = parse_enclosure(r.out);
+  ASSERT_TRUE(e.ok && !e.empty) << r.describe();
+  // %.9g round-trips a float, so the float is the printed text's nearest.
+  const double lo = static_cast<float>(e.lo), hi = static_cast<float>(e.hi);
+  EXPECT_LE(lo, -1.1) << r.describe();
+  EXPECT_GE(hi, 1.1) << r.describe();
+  // The float nearest 0.1 lies above it: the lower bound is the float below.
+  Result p = run({"eval", "--expr", "x", "--box", "0.1,0.1,0,0,0,0", "--validate"});
+  ASSERT_EQ(p.code(), 0) << p.describe();
+  Enclosure t = parse_enclosure(p.out);
+  ASSERT_TRUE(t.ok && !t.empty) << p.describe();
+  EXPECT_EQ(static_cast<float>(t.lo), std::nextafter(0.1f, 0.0f)) << p.describe();
+  EXPECT_EQ(static_cast<float>(t.hi), 0.1f) << p.describe();
 }
 
 TEST_F(CliEval, MalformedFormula) {
@@ -673,6 +692,107 @@ TEST_F(CliErrors, UnwritableOutput) {
   expect_error(run({"render", "--width", "8", "--height", "8", "-o", path("a.png").string(), "--stats",
                     "/proc/nope/a.json", "--validate"}),
                5, {"/proc/nope/a.json"});
+}
+
+// --- usage errors that name the flag, before any device work ---------------------
+// (These need no Vulkan device: the sanitizer build runs them, Makefile asan-test.)
+
+using CliUsage = CliTest;
+
+TEST_F(CliUsage, EmptyExprNamesTheFlag) {
+  const std::string png = path("a.png").string();
+  expect_error(run({"render", "--expr", "", "-o", png, "--validate"}), 2, {"--expr", "empty"});
+  expect_error(run({"render", "--expr=", "-o", png, "--validate"}), 2, {"--expr", "empty"});
+  expect_error(run({"reference", "--expr", ""}), 2, {"--expr", "empty"});
+  expect_error(run({"eval", "--expr", "", "--box", "0,1,0,1,0,1", "--cpu"}), 2, {"--expr", "empty"});
+  Result r = run({"render", "--expr", "", "-o", png, "--validate"});
+  EXPECT_FALSE(contains(r.err, "<built-in>")) << r.describe();
+  EXPECT_FALSE(fs::exists(path("a.png")));
+}
+
+TEST_F(CliUsage, NonNumbersAndTrailingJunkNameTheFlag) {
+  const std::string png = path("a.png").string();
+  expect_error(run({"render", "--width", "12abc", "-o", png}), 2, {"--width", "integer", "12abc"});
+  expect_error(run({"render", "--width", " 12", "-o", png}), 2, {"--width", "integer"});
+  expect_error(run({"render", "--height", "1.5", "-o", png}), 2, {"--height", "integer"});
+  expect_error(run({"render", "--samples", "16x", "-o", png}), 2, {"--samples", "integer"});
+  expect_error(run({"render", "--precision", "0.5x", "-o", png}), 2, {"--precision", "not a finite number"});
+  expect_error(run({"render", "--precision", "nan", "-o", png}), 2, {"--precision", "not a finite number"});
+  expect_error(run({"render", "--precision", "1e999", "-o", png}), 2, {"--precision", "not a finite number"});
+  expect_error(run({"reference", "--rays", "4 ", "-o", path("r.exr").string()}), 2, {"--rays", "integer"});
+  EXPECT_FALSE(fs::exists(path("a.png")));
+}
+
+TEST_F(CliUsage, IntegerOverflowNamesTheFlag) {
+  const std::string png = path("a.png").string();
+  expect_error(run({"render", "--width", "99999999999999999999", "-o", png}), 2, {"--width", "99999999999999999999"});
+  expect_error(run({"render", "--width", "4294967304", "-o", png}), 2, {"--width", "4294967304"});
+  expect_error(run({"render", "--budget", "99999999999", "-o", png}), 2, {"--budget", "99999999999"});
+  expect_error(run({"render", "--bpp", "-9223372036854775809", "-o", png}), 2, {"--bpp"});
+  EXPECT_FALSE(fs::exists(path("a.png")));
+}
+
+TEST_F(CliUsage, MissingValuesAndStrayValues) {
+  const std::string png = path("a.png").string();
+  // The value of -o forgotten: not a file called --exr.
+  expect_error(run({"render", "-o", "--exr", "x.exr"}), 2, {"-o", "needs a value", "--exr"});
+  expect_error(run({"render", "--width", "--validate"}), 2, {"--width", "needs a value", "--validate"});
+  expect_error(run({"render", "-o", png, "--width"}), 2, {"--width", "needs a value"});
+  expect_error(run({"eval", "--expr", "x", "--box"}), 2, {"--box", "needs a value"});
+  expect_error(run({"render", "--validate=1", "-o", png}), 2, {"--validate", "takes no value"});
+  expect_error(run({"render", "--widen=", "-o", png}), 2, {"--widen", "empty"});
+  expect_error(run({"render", "-o", ""}), 2, {"-o", "empty"});
+  expect_error(run({"compare", "a.exr", "b.exr", "--json", ""}), 2, {"--json", "empty"});
+  // A negative number is a value, not an unknown option.
+  expect_error(run({"render", "--precision", "-1", "-o", png}), 2, {"--precision: must be between"});
+  expect_error(run({"render", "--frobnicate=3", "-o", png}), 2, {"unknown option --frobnicate"});
+  EXPECT_FALSE(fs::exists(path("a.png")));
+}
+
+TEST_F(CliUsage, ArgumentsWhereNoneAreTaken) {
+  expect_error(run({"eval", "stray", "--expr", "x", "--box", "0,1,0,1,0,1", "--cpu"}), 2, {"eval", "stray"});
+  expect_error(run({"devices", "stray"}), 2, {"devices", "stray"});
+  fs::path a = write("a.toml", "[surface]\nf = \"x\"\n"), b = write("b.toml", "[surface]\nf = \"y\"\n");
+  expect_error(run({"render", a.string(), b.string(), "-o", path("a.png").string()}), 2,
+               {"at most one scene file", "b.toml"});
+}
+
+TEST_F(CliUsage, ReferenceThreadsAreBounded) {
+  const std::string exr = path("r.exr").string();
+  expect_error(run({"reference", "--threads", "100000", "-o", exr}), 2, {"--threads", "0 to 256", "100000"});
+  expect_error(run({"reference", "--threads", "257", "-o", exr}), 2, {"--threads", "257"});
+  expect_error(run({"reference", "--threads", "-1", "-o", exr}), 2, {"--threads", "-1"});
+  expect_error(run({"reference", "--threads", "two", "-o", exr}), 2, {"--threads", "integer"});
+  expect_error(run({"reference", "--rays", "65", "-o", exr}), 2, {"--rays", "1 to 64"});
+  EXPECT_FALSE(fs::exists(exr));
+}
+
+TEST_F(CliUsage, BoxSyntax) {
+  auto box = [&](const char* b) { return run({"eval", "--expr", "x", "--box", b, "--cpu"}); };
+  expect_error(box("0,1,0,1,0,1,"), 2, {"--box", "6 numbers, got 7"});
+  expect_error(box("0,1,,1,0,1"), 2, {"--box y0"});
+  expect_error(box("0,1,0,1,0,1x"), 2, {"--box z1", "1x"});
+  expect_error(box("0,1e999,0,1,0,1"), 2, {"--box x1"});
+  expect_error(box("1,0,0,1,0,1"), 2, {"x0 > x1"});
+  // In double (--cpu) 1e39 is a bound like any other; on the device it is beyond float.
+  Result wide = box("0,1e39,0,0,0,0");
+  EXPECT_EQ(wide.code(), 0) << wide.describe();
+  expect_error(run({"eval", "--expr", "x", "--box", "0,1e39,0,0,0,0", "--validate"}), 2, {"--box x1", "float"});
+  expect_error(run({"eval", "--expr", "x", "--box", "-1e39,0,0,0,0,0", "--validate"}), 2, {"--box x0", "float"});
+}
+
+// With --cpu a decimal bound is rounded outward to a double: the double
+// nearest 0.1 lies above it, so the box's lower bound is the double below.
+TEST_F(CliUsage, EvalBoxRoundsOutwardOnCpu) {
+  Result r = run({"eval", "--expr", "x", "--box", "0.1,0.1,0,0,0,0", "--cpu"});
+  ASSERT_EQ(r.code(), 0) << r.describe();
+  Enclosure e = parse_enclosure(r.out);
+  ASSERT_TRUE(e.ok && !e.empty) << r.describe();
+  EXPECT_EQ(e.lo, std::nextafter(0.1, 0.0)) << r.describe();
+  EXPECT_EQ(e.hi, 0.1) << r.describe();
+  Result exact = run({"eval", "--expr", "x", "--box", "0.5,0.5,0,0,0,0", "--cpu"});
+  ASSERT_EQ(exact.code(), 0) << exact.describe();
+  EXPECT_EQ(lines(exact.out)[0], "[0.5, 0.5]") << exact.describe();
 }
 
 // --- devices and the driver ------------------------------------------------------

@@ -3,6 +3,9 @@
 // BEAMCAST_CACHE_DIR pointing into it, exit codes checked (engine/util/error.h).
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -60,6 +63,40 @@ class CliMetrics : public ::testing::Test {
 
   fs::path dir_;
 };
+
+// `beamcast ARGS...` in `dir` with its address space limited to `bytes`
+// (RLIMIT_AS, which binds root too), stderr captured: a way to make thread
+// creation fail.
+Outcome run_with_address_limit(const fs::path& dir, std::vector<std::string> args, rlim_t bytes) {
+  Outcome r;
+  const fs::path err = dir / ".stderr.txt";
+  args.insert(args.begin(), kBinary);
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::fflush(nullptr);
+  pid_t pid = fork();
+  if (pid < 0) return r;
+  if (pid == 0) {
+    int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    int o = open("/dev/null", O_WRONLY);
+    if (e < 0 || o < 0 || chdir(dir.c_str()) != 0) _exit(120);
+    dup2(o, 1);
+    dup2(e, 2);
+    setenv("BEAMCAST_CACHE_DIR", (dir / "cache").c_str(), 1);
+    rlimit lim{bytes, bytes};
+    if (setrlimit(RLIMIT_AS, &lim) != 0) _exit(121);
+    alarm(120);
+    execv(kBinary, argv.data());
+    _exit(122);
+  }
+  int st = 0;
+  while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+  }
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.err = slurp(err);
+  return r;
+}
 
 // A small, fast reference: the sphere scene at 16x16 with 2x2 rays per pixel.
 std::vector<std::string> small_reference(const std::string& out) {
@@ -128,6 +165,24 @@ TEST_F(CliMetrics, Errors) {
   EXPECT_EQ(formula.code, 3) << formula.describe();
   Outcome option = run({"compare", "a.exr", "b.exr", "--bogus", "1"});
   EXPECT_EQ(option.code, 2) << option.describe();
+}
+
+// A thread that cannot start (here: no address space for its stack) is an
+// error with a message, not std::terminate.
+TEST_F(CliMetrics, ThreadStartFailureIsAClearError) {
+  const std::vector<std::string> args{"reference", kSphere, "--width", "16", "--height", "16", "--rays", "1",
+                                      "--no-cache", "--threads", "256", "-o", "r.exr"};
+  // One thread's stack is 8 MiB: 256 of them cannot fit in 1 GiB beside the
+  // program's own mappings, while the program alone runs in it.
+  Outcome one = run_with_address_limit(dir_, {"reference", kSphere, "--width", "16", "--height", "16", "--rays", "1",
+                                              "--no-cache", "--threads", "1", "-o", "one.exr"},
+                                       rlim_t{1} << 30);
+  ASSERT_EQ(one.code, 0) << "the limit leaves too little for one thread\n" << one.describe();
+  Outcome r = run_with_address_limit(dir_, args, rlim_t{1} << 30);
+  EXPECT_EQ(r.code, 8) << r.describe();
+  EXPECT_TRUE(contains(r.err, "could not start thread")) << r.describe();
+  EXPECT_TRUE(contains(r.err, "fewer threads")) << r.describe();
+  EXPECT_FALSE(fs::exists(dir_ / "r.exr"));
 }
 
 TEST_F(CliMetrics, BeamRenderAgainstTheReferenceMissesNothing) {

@@ -46,6 +46,8 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -412,7 +414,9 @@ Frame render_reference(const Scene& scene, const ReferenceOptions& opts,
   std::atomic<int> next_tile{0}, tiles_done{0};
   std::atomic<bool> out_of_time{false};
   const auto start = std::chrono::steady_clock::now();
+  std::atomic<bool> stopped{false};  // a worker thread failed to start
   auto over_time = [&] {
+    if (stopped) return true;
     if (opts.time_limit_s <= 0.0) return false;
     if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > opts.time_limit_s)
       out_of_time = true;
@@ -494,11 +498,26 @@ Frame render_reference(const Scene& scene, const ReferenceOptions& opts,
       }
     }
   };
-  int threads = opts.threads > 0 ? opts.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // Past 256 a thread adds a stack and no core (app/args.h refuses more).
+  constexpr int kMaxReferenceThreads = 256;
+  const int asked = opts.threads > 0 ? opts.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = std::min(asked, kMaxReferenceThreads);
   std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
+  std::string no_thread;
+  for (int t = 1; t < threads && no_thread.empty(); ++t) {
+    try {
+      pool.emplace_back(work);
+    } catch (const std::system_error& err) {
+      // Stop the threads already started (a joinable std::thread left
+      // behind would terminate the program), then say why.
+      no_thread = "the CPU reference could not start thread " + std::to_string(t + 1) + " of " +
+                  std::to_string(threads) + " (" + err.what() + "); ask for fewer threads";
+      stopped = true;
+    }
+  }
+  if (no_thread.empty()) work();
   for (auto& t : pool) t.join();
+  if (!no_thread.empty()) throw Error(ErrorKind::Internal, no_thread);
   if (out_of_time)
     throw TimeLimitExceeded(ErrorKind::Internal, "the CPU reference of " + scene.source + " ran past its limit of " +
                                                      std::to_string(opts.time_limit_s) + " s");
