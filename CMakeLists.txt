@@ -20,6 +20,22 @@ endif()
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Werror=switch -Werror=return-type
                     -Wno-missing-field-initializers)
 
+# The fuzz build: its own build folder, clang, only the fuzz targets.
+option(BEAMCAST_FUZZ "Build only the libFuzzer targets of fuzz/ (clang)" OFF)
+if(BEAMCAST_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
+
+# The sanitizer build (its own build folder): AddressSanitizer and UBSan on
+# everything, and undefined behaviour stops the program rather than
+# printing and going on, so a test fails on it.
+option(BEAMCAST_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(BEAMCAST_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Vulkan REQUIRED)
 find_package(glslang REQUIRED CONFIG)
 find_package(glm REQUIRED CONFIG)
@@ -92,7 +108,10 @@ if(BEAMCAST_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   file(GLOB BC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
-  add_executable(beamcast_tests ${BC_TEST_SOURCES})
+  # The tests replay the fuzz corpora through the fuzz targets' bodies, which
+  # parse command lines with app/args.cpp.
+  add_executable(beamcast_tests ${BC_TEST_SOURCES} ${CMAKE_SOURCE_DIR}/fuzz/fuzz_targets.cpp
+                 ${CMAKE_SOURCE_DIR}/app/args.cpp)
   target_link_libraries(beamcast_tests PRIVATE beamcast_engine GTest::gtest GTest::gtest_main)
   target_compile_definitions(beamcast_tests PRIVATE
     BC_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BC_BINARY_DIR="${CMAKE_BINARY_DIR}")
