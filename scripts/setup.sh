@@ -3,10 +3,11 @@
 # As root it runs apt-get; otherwise it prints the exact apt-get line and fails.
 # Each package is explained in third_party_notes.md.
 set -euo pipefail
-PKGS=(cmake ninja-build g++ pkg-config
+PKGS=(make cmake ninja-build g++ pkg-config
       mesa-vulkan-drivers libvulkan-dev vulkan-validationlayers vulkan-tools
       glslang-dev glslang-tools spirv-tools libglm-dev libglfw3-dev libopenimageio-dev
-      libtomlplusplus-dev libgtest-dev libimgui-dev xvfb xauth python3-matplotlib)
+      libtomlplusplus-dev libgtest-dev libimgui-dev xvfb xauth python3-matplotlib
+      clang-14 libfuzzer-14-dev libclang-rt-14-dev)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
