@@ -53,7 +53,8 @@ $(FUZZ_BUILD)/build.ninja: CMakeLists.txt fuzz/CMakeLists.txt
 fuzz-build: setup $(FUZZ_BUILD)/build.ninja
 	cmake --build $(FUZZ_BUILD) -j $(JOBS)
 
-# Each fuzzer from its seed corpus and its regression cases (read only); what
+# Each fuzzer from its seed corpus and its regression cases (read only), with
+# a dictionary of its input's words (fuzz/dict/); what
 # it adds goes to $(FUZZ_BUILD)/corpus/, a crashing input to
 # $(FUZZ_BUILD)/crashes/ (keep it in fuzz/regressions/<target>/). Inputs are
 # capped at 2048 bytes, as the targets are (fuzz/fuzz_targets.h).
@@ -62,7 +63,7 @@ fuzz: fuzz-build
 	  mkdir -p $(FUZZ_BUILD)/corpus/$$t $(FUZZ_BUILD)/crashes/$$t; \
 	  echo "fuzz: $$t for $(FUZZ_SECONDS) s"; \
 	  ./$(FUZZ_BUILD)/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -max_len=2048 -rss_limit_mb=2048 -timeout=10 \
-	    -print_final_stats=1 -artifact_prefix=$(FUZZ_BUILD)/crashes/$$t/ \
+	    -print_final_stats=1 -dict=fuzz/dict/$$t.dict -artifact_prefix=$(FUZZ_BUILD)/crashes/$$t/ \
 	    $(FUZZ_BUILD)/corpus/$$t fuzz/corpus/$$t fuzz/regressions/$$t 2>$(FUZZ_BUILD)/fuzz_$$t.log \
 	  || { tail -60 $(FUZZ_BUILD)/fuzz_$$t.log; echo "fuzz: $$t crashed; the input is in $(FUZZ_BUILD)/crashes/$$t/"; exit 1; }; \
 	  grep -E "^stat::number_of_executed_units|^Done" $(FUZZ_BUILD)/fuzz_$$t.log || true; \
