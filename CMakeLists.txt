@@ -35,6 +35,13 @@ if(BEAMCAST_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# Debian's glslang is built without RTTI, so UBSan's check of dynamic types
+# (vptr) cannot link against its classes: off where they are used.
+macro(bc_no_vptr_check)
+  if(BEAMCAST_SANITIZE)
+    set_property(SOURCE ${ARGN} APPEND PROPERTY COMPILE_OPTIONS -fno-sanitize=vptr)
+  endif()
+endmacro()
 
 find_package(Vulkan REQUIRED)
 find_package(glslang REQUIRED CONFIG)
@@ -75,6 +82,8 @@ target_compile_definitions(beamcast_engine PUBLIC GLM_FORCE_RADIANS)
 # not constant-fold or reorder floating point across those switches.
 set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/interval/interval.cpp ${CMAKE_SOURCE_DIR}/engine/cpu/evaluate.cpp
   PROPERTIES COMPILE_OPTIONS "-frounding-math;-fno-fast-math")
+
+bc_no_vptr_check(${CMAKE_SOURCE_DIR}/engine/codegen/compiler.cpp)
 
 # --- the command line -----------------------------------------------------------
 file(GLOB BC_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/*.cpp)
