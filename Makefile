@@ -10,10 +10,11 @@ JOBS  ?= $(shell nproc)
 # Seconds each fuzzer runs in `make test`.
 FUZZ_SECONDS ?= 20
 FUZZ_TARGETS := formula scene command_line
-# The tests that need no Vulkan device (lavapipe under ASan is slow, and its
-# LLVM JIT's allocations are not ours to judge): parser, DAG, CPU intervals,
-# scene, knobs, layering, metrics, the CPU reference and its cache, image I/O,
-# the fuzz corpora and the command-line parsing.
+# The tests that need no Vulkan device: parser, DAG, CPU intervals, scene,
+# knobs, layering, metrics, the CPU reference and its cache, image I/O, the
+# fuzz corpora and the command-line parsing. The device tests are left out:
+# under ASan lavapipe reports leaks from Mesa's own code (no symbols to
+# suppress by) and runs two to three times slower.
 ASAN_TESTS := Cpu*:Dag*:Parser*:Scene*:Knobs*:Layering*:Metrics.*:RotateCamera*:Reference.*:ReferenceCull*:ReferenceCache*:CacheDir*:Progress*:ImageIo*:TrigConstants*:FuzzRegressions*:CliUsage*
 
 .PHONY: setup build run test asan-build asan-test fuzz-build fuzz results stress clean
