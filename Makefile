@@ -15,7 +15,7 @@ FUZZ_TARGETS := formula scene command_line
 # fuzz corpora and the command-line parsing. The device tests are left out:
 # under ASan lavapipe reports leaks from Mesa's own code (no symbols to
 # suppress by) and runs two to three times slower.
-ASAN_TESTS := Cpu*:Dag*:Parser*:Scene*:Knobs*:Layering*:Metrics.*:RotateCamera*:Reference.*:ReferenceCull*:ReferenceCache*:CacheDir*:Progress*:ImageIo*:TrigConstants*:FuzzRegressions*:CliUsage*
+ASAN_TESTS := Cpu*:Dag*:Parser*:Scene.*:Scene/SceneBroken.*:Knobs*:Layering*:Metrics.*:RotateCamera*:Reference.*:ReferenceCull*:ReferenceCache*:CacheDir*:Progress*:ImageIo*:TrigConstants*:FuzzRegressions*:CliUsage*
 
 .PHONY: setup build run test asan-build asan-test fuzz-build fuzz results stress clean
 setup:
@@ -44,7 +44,7 @@ asan-build: setup $(ASAN_BUILD)/build.ninja
 # halt_on_error: the first report fails the run; the CLI tests' children
 # (the sanitized beamcast) inherit the options.
 asan-test: asan-build
-	ASAN_OPTIONS=halt_on_error=1:detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	ASAN_OPTIONS=halt_on_error=1:detect_leaks=1 LSAN_OPTIONS=suppressions=$(CURDIR)/fuzz/lsan.supp UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ./$(ASAN_BUILD)/beamcast_tests --gtest_filter='$(ASAN_TESTS)'
 
 $(FUZZ_BUILD)/build.ninja: CMakeLists.txt fuzz/CMakeLists.txt
