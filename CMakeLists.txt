@@ -20,6 +20,29 @@ endif()
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Werror=switch -Werror=return-type
                     -Wno-missing-field-initializers)
 
+# The fuzz build: its own build folder, clang, only the fuzz targets.
+option(BEAMCAST_FUZZ "Build only the libFuzzer targets of fuzz/ (clang)" OFF)
+if(BEAMCAST_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
+
+# The sanitizer build (its own build folder): AddressSanitizer and UBSan on
+# everything, and undefined behaviour stops the program rather than
+# printing and going on, so a test fails on it.
+option(BEAMCAST_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(BEAMCAST_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+# Debian's glslang is built without RTTI, so UBSan's check of dynamic types
+# (vptr) cannot link against its classes: off where they are used.
+macro(bc_no_vptr_check)
+  if(BEAMCAST_SANITIZE)
+    set_property(SOURCE ${ARGN} APPEND PROPERTY COMPILE_OPTIONS -fno-sanitize=vptr)
+  endif()
+endmacro()
+
 find_package(Vulkan REQUIRED)
 find_package(glslang REQUIRED CONFIG)
 find_package(glm REQUIRED CONFIG)
@@ -60,6 +83,8 @@ target_compile_definitions(beamcast_engine PUBLIC GLM_FORCE_RADIANS)
 set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/interval/interval.cpp ${CMAKE_SOURCE_DIR}/engine/cpu/evaluate.cpp
   PROPERTIES COMPILE_OPTIONS "-frounding-math;-fno-fast-math")
 
+bc_no_vptr_check(${CMAKE_SOURCE_DIR}/engine/codegen/compiler.cpp)
+
 # --- the command line -----------------------------------------------------------
 file(GLOB BC_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/*.cpp)
 add_executable(beamcast ${BC_APP_SOURCES})
@@ -92,7 +117,10 @@ if(BEAMCAST_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   file(GLOB BC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*.cpp)
-  add_executable(beamcast_tests ${BC_TEST_SOURCES})
+  # The tests replay the fuzz corpora through the fuzz targets' bodies, which
+  # parse command lines with app/args.cpp.
+  add_executable(beamcast_tests ${BC_TEST_SOURCES} ${CMAKE_SOURCE_DIR}/fuzz/fuzz_targets.cpp
+                 ${CMAKE_SOURCE_DIR}/app/args.cpp)
   target_link_libraries(beamcast_tests PRIVATE beamcast_engine GTest::gtest GTest::gtest_main)
   target_compile_definitions(beamcast_tests PRIVATE
     BC_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BC_BINARY_DIR="${CMAKE_BINARY_DIR}")
