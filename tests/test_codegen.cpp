@@ -79,6 +79,41 @@ TEST(Codegen, PointBoundIsFloatArithmeticForPolynomials) {
   EXPECT_THROW(assemble_shader(parse("x"), "eval/eval.comp", {Evaluator::PointBound, Evaluator::Interval}, {}), Error);
 }
 
+// Integer powers of any size compile in every evaluator (repeated squaring
+// past 64); the affine form and deferred rounding, whose error bounds grow
+// with n, decline them and leave them to the per-op library.
+TEST(Codegen, LargeIntegerPowersInEveryEvaluator) {
+  const char* f = "x^65 + y^1000 - z^-1001 + x^1073741823 - 1";
+  Expr e = parse(f);
+  EXPECT_FALSE(affine_supported(e));
+  EXPECT_TRUE(affine_supported(parse("x^64 + y")));
+  EXPECT_FALSE(has(generate_evaluator(parse("x^65 + y"), Evaluator::Interval), "#if !BC_WIDEN_EXACT"));
+  std::string src = assemble_shader(e, "ray/ray.comp", {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, {});
+  EXPECT_TRUE(has(src, "i_powi(X, 1073741823)")) << src;
+  EXPECT_NO_THROW(compile_compute(src, "powers.comp"));
+}
+
+// Deferred rounding's error factor (d + 2) 2^-24 holds for depth d < 2000:
+// a deeper chain keeps the per-op rounding.
+TEST(Codegen, DeepChainsKeepPerOpRounding) {
+  std::string chain = "x";
+  for (int i = 0; i < 2100; ++i) chain += " + x*y";
+  EXPECT_FALSE(has(generate_evaluator(parse(chain), Evaluator::Interval), "#if !BC_WIDEN_EXACT"));
+  EXPECT_TRUE(has(generate_evaluator(parse("x*y + x*y*z + z"), Evaluator::Interval), "#if !BC_WIDEN_EXACT"));
+}
+
+// A constant past float range would be infinite on the device: a formula
+// error naming its column, before any shader is built.
+TEST(Codegen, ConstantsPastFloatRangeAreFormulaErrors) {
+  try {
+    assemble_shader(parse("x - 1e39"), "ray/ray.comp", {Evaluator::Interval}, {});
+    FAIL() << "accepted";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.column(), 5);
+    EXPECT_TRUE(has(e.reason(), "outside float range")) << e.what();
+  }
+}
+
 class CompilerCache : public ::testing::Test {
  protected:
   void SetUp() override {

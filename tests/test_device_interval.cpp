@@ -1,5 +1,5 @@
-// Soundness of the device interval evaluator (DESIGN.md §3): for every op and
-// every surface of DESIGN.md §5, random boxes with adversarial end points and
+// Soundness of the device interval evaluator (docs/spec.md §3): for every op and
+// every surface of docs/spec.md §5, random boxes with adversarial end points and
 // random points inside; the exact F(p) (enclosed by the CPU reference with
 // directed rounding in double) must lie in the device's F(box). Zero
 // violations allowed, in both widening modes, for the natural interval
@@ -35,6 +35,10 @@ const Case kCases[] = {
     {"powi_even", "x^2 + y^4 + z^8", 3},
     {"powi_odd", "x^3 - y^5 + z^7", 3},
     {"powi_neg", "x^-1 + y^-2 - z^-3", 3},
+    // Integer powers of any size (docs/spec.md §2): past 64 by repeated squaring.
+    {"powi_large", "x^65 - y^66 + z^-65", 1.2f},
+    {"powi_huge", "x^1000 - y^1001 + z^-1001", 1.02f},
+    {"powi_giant", "x^1073741823 + y^1000000 - z^-999999", 1.0f},
     {"pow_real", "x^0.5 + pow(y, z)", 4},
     {"pow_third", "(x^2 + 1)^(1/3) - y^2.5", 4},
     {"sqrt", "sqrt(x) + sqrt(y - z)", 4},
@@ -496,6 +500,34 @@ TEST(DevicePointAndGradient, MatchTheCpuReference) {
     EXPECT_NEAR(g[i].y, gr.dx, 1e-4 * (1.0 + std::fabs(gr.dx)));
     EXPECT_NEAR(g[i].z, gr.dy, 1e-4 * (1.0 + std::fabs(gr.dy)));
     EXPECT_NEAR(g[i].w, gr.dz, 1e-4 * (1.0 + std::fabs(gr.dz)));
+  }
+  test::expect_no_validation();
+}
+
+// Large integer powers in the point and gradient evaluators (repeated
+// squaring past 64): negative bases included, where a real power would be
+// NaN, and exponents whose loop of products would never finish.
+TEST(DevicePointAndGradient, LargeIntegerPowers) {
+  struct C {
+    const char* f;
+    float x;
+  };
+  const C cases[] = {{"x^65", -1.01f},    {"x^65", 1.01f},     {"x^1000", -1.001f}, {"x^1001", -0.9995f},
+                     {"x^-65", -1.02f},   {"x^-1001", 1.0005f}, {"x^1073741823", -1.0f},
+                     {"x^1073741824", 0.5f}};
+  for (const C& c : cases) {
+    SCOPED_TRACE(std::string(c.f) + " at " + std::to_string(c.x));
+    Expr e = parse(c.f);
+    DeviceEvaluator pe(test::device(), e, Evaluator::Point), ge(test::device(), e, Evaluator::Gradient);
+    const std::vector<glm::vec3> pts = {{c.x, 0.0f, 0.0f}};
+    float v = pe.points(pts)[0];
+    glm::vec4 g = ge.gradients(pts)[0];
+    double ref = eval_point(e, c.x, 0, 0);
+    Gradient gr = eval_gradient(e, c.x, 0, 0);
+    // Float products: within about |n| ulps.
+    EXPECT_NEAR(v, ref, 2.5e-4 * std::fabs(ref) + 1e-30);
+    EXPECT_NEAR(g.x, ref, 2.5e-4 * std::fabs(ref) + 1e-30);
+    EXPECT_NEAR(g.y, gr.dx, 2.5e-4 * std::fabs(gr.dx) + 1e-30);
   }
   test::expect_no_validation();
 }

@@ -1,4 +1,4 @@
-// The formula parser (DESIGN.md §2 "Formula syntax") and the CPU reference
+// The formula parser (docs/spec.md §2 "Formula syntax") and the CPU reference
 // interval arithmetic it folds constants with (engine/interval/interval.h):
 //  - Parser*: every kind of malformed formula is rejected with the exact
 //    reason and column, and the caret of what() sits under that column;
@@ -114,6 +114,14 @@ const std::vector<BadFormula>& bad_formulas() {
       {"1.2.3 + x", "malformed number '1.2.3'", 1},
       {"x + .", "malformed number '.'", 5},
       {"x - 1..", "malformed number '1..'", 5},
+      {".e5", "malformed number '.e5'", 1},
+      {"x + .e5", "malformed number '.e5'", 5},
+      {"x*.E-3", "malformed number '.E'", 3},
+      {"x + 2.5.", "malformed number '2.5.'", 5},
+      {"x + ..5", "malformed number '..5'", 5},
+      // Integer exponents past kMaxIntPower (an error, not a real power).
+      {"x^1e10", "integer exponent 10000000000 is too large (at most 1073741824 in magnitude)", 2},
+      {"x + pow(y, -2e9)", "integer exponent -2000000000 is too large (at most 1073741824 in magnitude)", 5},
       // Numbers out of range.
       {"1e999 + x", "number '1e999' is out of range", 1},
       {"x^1e400", "number '1e400' is out of range", 3},
@@ -559,11 +567,213 @@ TEST(DagPowers, RealExponentIsPow) {
   EXPECT_EQ(root(e).op, Op::Pow);
   EXPECT_EQ(e.nodes.at(root(e).a).op, Op::VarX);
   EXPECT_EQ(e.nodes.at(root(e).b).op, Op::Const);
-  for (const char* f : {"x^y", "pow(x, 0.5)", "x^65", "x^-65", "x^(1/3)", "x^pi", "2^x"}) {
+  for (const char* f : {"x^y", "pow(x, 0.5)", "x^65.5", "x^-0.5", "x^(1/3)", "x^pi", "2^x"}) {
     SCOPED_TRACE(f);
     Expr ex = parse(f);
     EXPECT_EQ(root(ex).op, Op::Pow) << to_string(ex);
     EXPECT_FALSE(ex.uses(Op::PowI));
+  }
+}
+
+// Integer exponents of any size (up to kMaxIntPower) are integer powers,
+// defined for every x (and x != 0 when negative), not exp(n log x).
+TEST(DagPowers, LargeIntegerExponentIsPowI) {
+  struct C {
+    const char* f;
+    int n;
+  };
+  for (C c : {C{"x^65", 65}, C{"x^-65", -65}, C{"x^1000", 1000}, C{"x^-3", -3}, C{"pow(x, 1001)", 1001},
+              C{"x^1073741824", 1073741824}, C{"x^-1073741824", -1073741824}, C{"x^1e6", 1000000}}) {
+    SCOPED_TRACE(c.f);
+    Expr ex = parse(c.f);
+    EXPECT_EQ(root(ex).op, Op::PowI) << to_string(ex);
+    EXPECT_EQ(root(ex).n, c.n);
+  }
+}
+
+// The CPU evaluators on large powers, negative bases included (a real
+// power would be empty there).
+TEST(CpuInterval, LargeIntegerPowers) {
+  Interval r = eval_interval(parse("x^65"), {-1.01, -1.0}, {0, 0}, {0, 0});
+  EXPECT_LE(r.lo, -std::pow(1.01, 65));
+  EXPECT_GE(r.hi, -1.0);
+  EXPECT_LT(r.hi, -0.999);
+  EXPECT_NEAR(eval_point(parse("x^65"), -1.01, 0, 0), -std::pow(1.01, 65), 1e-9);
+  // Repeated squaring (n > 64) still encloses: x^1000 at 1 + 2^-20, both signs.
+  const double v = 1.0 + std::ldexp(1.0, -20);
+  const long double exact = std::pow(static_cast<long double>(v), 1000);
+  for (double s : {1.0, -1.0}) {
+    Interval p = eval_interval(parse("x^1000"), {s * v, s * v}, {0, 0}, {0, 0});
+    EXPECT_LE(static_cast<long double>(p.lo), exact);
+    EXPECT_GE(static_cast<long double>(p.hi), exact);
+    EXPECT_LT(p.hi - p.lo, 1e-12);
+    Interval q = eval_interval(parse("x^1001"), {s * v, s * v}, {0, 0}, {0, 0});
+    EXPECT_LE(static_cast<long double>(q.lo), s * exact * v);
+    EXPECT_GE(static_cast<long double>(q.hi), s * exact * v);
+  }
+  // Even power over a box straddling 0; huge n overflows to inf, not NaN.
+  Interval e = eval_interval(parse("x^2000"), {-2.0, 1.5}, {0, 0}, {0, 0});
+  EXPECT_EQ(e.lo, 0.0);
+  EXPECT_EQ(e.hi, kInf);
+  Interval big = eval_interval(parse("x^1073741823"), {-1.5, 0.5}, {0, 0}, {0, 0});
+  EXPECT_EQ(big.lo, -kInf);
+  EXPECT_GE(big.hi, 0.0);
+  // x^-3 for x != 0, on both sides of 0.
+  Interval neg = eval_interval(parse("x^-3"), {-2.0, -1.0}, {0, 0}, {0, 0});
+  EXPECT_LE(neg.lo, -1.0);
+  EXPECT_GE(neg.hi, -0.125);
+  EXPECT_LT(neg.hi, 0.0);
+  EXPECT_DOUBLE_EQ(eval_point(parse("x^-3"), -2.0, 0, 0), -0.125);
+  Gradient g = eval_gradient(parse("x^1000"), -1.0, 0, 0);
+  EXPECT_DOUBLE_EQ(g.v, 1.0);
+  EXPECT_DOUBLE_EQ(g.dx, -1000.0);
+}
+
+// ---------------------------------------------------------------------------
+// Limits: nesting depth and length (docs/spec.md §7); no input exhausts the stack
+// ---------------------------------------------------------------------------
+
+std::string repeat(const std::string& s, int n) {
+  std::string out;
+  out.reserve(s.size() * static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) out += s;
+  return out;
+}
+
+const char* const kTooDeep =
+    "the formula nests deeper than 1000 levels (parentheses, function calls and chained '^' together)";
+
+TEST(ParserLimits, RunsOfUnaryMinusAreALoop) {
+  Expr odd = parse(repeat("-", 100001) + "x");
+  EXPECT_EQ(root(odd).op, Op::Neg);
+  EXPECT_EQ(odd.nodes.size(), 2u);
+  Expr even = parse(repeat("- ", 100000) + "x");
+  EXPECT_EQ(root(even).op, Op::VarX);
+  EXPECT_DOUBLE_EQ(eval_point(parse("y - --x"), 2.0, 5.0, 0.0), 3.0);
+  EXPECT_DOUBLE_EQ(eval_point(parse("---x^2"), 3.0, 0.0, 0.0), -9.0);
+}
+
+TEST(ParserLimits, NestingUpToTheLimitParses) {
+  const int n = kMaxFormulaDepth;
+  EXPECT_EQ(root(parse(repeat("(", n) + "x" + repeat(")", n))).op, Op::VarX);
+  EXPECT_EQ(root(parse(repeat("sin(", n) + "x" + repeat(")", n))).op, Op::Sin);
+  // x^x^...^x with n carets: n levels.
+  Expr tower = parse("x" + repeat("^x", n));
+  EXPECT_EQ(root(tower).op, Op::Pow);
+}
+
+TEST(ParserLimits, DeeperNestingIsAnErrorAtItsColumn) {
+  const int n = kMaxFormulaDepth;
+  struct C {
+    std::string f;
+    int column;
+  };
+  const C cases[] = {
+      {repeat("(", n + 1) + "x" + repeat(")", n + 1), n + 1},
+      {repeat("(", 50000) + "x" + repeat(")", 50000), n + 1},
+      {repeat("(", 50000), n + 1},
+      {repeat("sqrt(", n + 1) + "x" + repeat(")", n + 1), 5 * (n + 1)},
+      {"x" + repeat("^x", 20000), 2 * (n + 1)},
+      {"x" + repeat("^-x", 20000), 3 * n + 2},
+      {repeat("(-", 30000) + "x", 2 * n + 1},
+  };
+  for (const C& c : cases) {
+    SCOPED_TRACE(c.f.substr(0, 40));
+    auto err = parse_error(c.f);
+    if (!err) continue;
+    EXPECT_EQ(err->reason(), kTooDeep);
+    EXPECT_EQ(err->column(), c.column);
+  }
+}
+
+TEST(ParserLimits, LengthLimit) {
+  // At the limit: parses (a long sum of ones folds to one constant).
+  std::string ok = "x+(1" + repeat("+1", static_cast<int>((kMaxFormulaLength - 5) / 2)) + ")";
+  ASSERT_LE(ok.size(), kMaxFormulaLength);
+  Expr e = parse(ok);
+  EXPECT_LE(e.nodes.size(), 3u);
+  std::string long_one = ok + repeat(" ", static_cast<int>(kMaxFormulaLength - ok.size()) + 1);
+  try {
+    parse(long_one);
+    ADD_FAILURE() << "accepted a formula past kMaxFormulaLength";
+  } catch (const ParseError&) {
+    ADD_FAILURE() << "a ParseError would echo the whole formula";
+  } catch (const Error& err) {
+    EXPECT_EQ(err.kind(), ErrorKind::Parse);
+    EXPECT_NE(std::string(err.what()).find("more than the 1000000 allowed"), std::string::npos) << err.what();
+    EXPECT_LT(std::string(err.what()).size(), 200u);
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Messages are valid UTF-8, columns count code points
+// ---------------------------------------------------------------------------
+
+bool valid_utf8(const std::string& s) {
+  for (size_t i = 0; i < s.size();) {
+    unsigned char c = static_cast<unsigned char>(s[i]);
+    size_t n = c < 0x80 ? 1 : (c >> 5) == 6 ? 2 : (c >> 4) == 14 ? 3 : (c >> 3) == 30 ? 4 : 0;
+    if (n == 0 || i + n > s.size()) return false;
+    for (size_t k = 1; k < n; ++k)
+      if ((static_cast<unsigned char>(s[i + k]) >> 6) != 2) return false;
+    i += n;
+  }
+  return true;
+}
+
+TEST(ParserErrors, NonAsciiIsNamedWholeAndTheCaretCountsCodePoints) {
+  struct C {
+    std::string f, reason, shown;
+    int column;
+  };
+  const C cases[] = {
+      {"x + \xC3\xA9", "unexpected character '\xC3\xA9' (U+00E9)", "x + \xC3\xA9", 5},
+      {"\xC3\xA9 + x", "unexpected character '\xC3\xA9' (U+00E9)", "\xC3\xA9 + x", 1},
+      {"x \xE2\x88\x92" " y", "expected an operator or the end of the formula", "x \xE2\x88\x92" " y", 3},
+      {"x * \xE2\x88\x9A" "2", "unexpected character '\xE2\x88\x9A' (U+221A)", "x * \xE2\x88\x9A" "2", 5},
+      {"x + \xF0\x9F\x98\x80", "unexpected character '\xF0\x9F\x98\x80' (U+1F600)", "x + \xF0\x9F\x98\x80", 5},
+      // After a non-ASCII character the column is in characters, not bytes.
+      {"(\xC3\xA9) + foo", "unexpected character '\xC3\xA9' (U+00E9)", "(\xC3\xA9) + foo", 2},
+      // Bytes that are not UTF-8: named by value, shown as U+FFFD.
+      {"x + \xFF", "byte 0xFF is not UTF-8", "x + \xEF\xBF\xBD", 5},
+      {"x + \xC3", "byte 0xC3 is not UTF-8", "x + \xEF\xBF\xBD", 5},
+      {"x + \xC0\xAF", "byte 0xC0 is not UTF-8", "x + \xEF\xBF\xBD\xEF\xBF\xBD", 5},
+      {"\xFF\xFE + q", "byte 0xFF is not UTF-8", "\xEF\xBF\xBD\xEF\xBF\xBD + q", 1},
+  };
+  for (const C& c : cases) {
+    SCOPED_TRACE(c.f);
+    auto err = parse_error(c.f);
+    if (!err) continue;
+    EXPECT_EQ(err->reason(), c.reason);
+    EXPECT_EQ(err->column(), c.column);
+    const std::string what = err->what();
+    EXPECT_TRUE(valid_utf8(what)) << what;
+    auto lines = split_lines(what);
+    ASSERT_EQ(lines.size(), 3u) << what;
+    EXPECT_EQ(lines[1], "  " + c.shown);
+    EXPECT_EQ(lines[2], std::string(2 + c.column - 1, ' ') + "^");
+  }
+  // An error after a non-ASCII character: its column counts characters.
+  auto err = parse_error("x + \xC3\xA9\t");
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->reason(), kLayout);
+  EXPECT_EQ(err->column(), 6);
+}
+
+// Constants past float range are refused for the device (not by parse,
+// which serves the double-precision CPU evaluators too).
+TEST(DagConstants, FloatRangeCheckForTheDevice) {
+  EXPECT_NO_THROW(check_float_constants(parse("x - 3e38 + y*1e-50")));
+  for (auto [f, column] : {std::pair{"x - 1e39", 5}, {"x*(1e20*1e20)", 8}, {"x + 2^200", 6}}) {
+    SCOPED_TRACE(f);
+    Expr e = parse(f);
+    try {
+      check_float_constants(e);
+      ADD_FAILURE() << "accepted";
+    } catch (const ParseError& err) {
+      EXPECT_NE(err.reason().find("outside float range"), std::string::npos) << err.what();
+      EXPECT_EQ(err.column(), column);
+    }
   }
 }
 

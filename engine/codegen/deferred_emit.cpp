@@ -93,7 +93,8 @@ class DeferredEmitter : public EmitterBase {
   // `point`: the inputs are a float point (X, Y, Z floats), every quantity
   // a float, and the output F's enclosure there (bc_f_point_bound).
   DeferredEmitter(std::ostringstream& os, double t, bool point = false) : EmitterBase(os), t_(t), point_(point) {}
-  bool failed = false;   // an op outside the polynomial set on an unknown operand
+  static constexpr int kMaxDepth = 2000;
+  bool failed = false;   // an op outside the polynomial set on an unknown operand, or too deep
   double max_mag = 0.0;  // the largest magnitude bound at input magnitude T
 
   // A constant's enclosure, as the output or as an interval operand.
@@ -128,6 +129,9 @@ class DeferredEmitter : public EmitterBase {
     return q;
   }
   DQ emit(const std::string& expr, const std::string& mag_expr, int depth, double mag_at_t) {
+    // out()'s widening factor (d + 2) u holds for d < 2000 only: deeper
+    // formulas keep the per-op rounding.
+    if (depth >= kMaxDepth) failed = true;
     std::string n = std::to_string(next_++);
     os_ << (point_ ? "  float t" : "  vec2 t") << n << " = " << expr << ";\n  float m" << n << " = " << mag_expr << ";\n";
     DQ q;
@@ -215,7 +219,9 @@ class DeferredEmitter : public EmitterBase {
     q.nonneg = n % 2 == 0 || a.nonneg;
     return q;
   }
-  static bool takes_powi(int n) { return n >= 1; }  // a negative power divides
+  // A negative power divides; past 64 the magnitude guard fails anyway
+  // (T^n > 2^100 for T >= 2^10), and n * depth must not overflow.
+  static bool takes_powi(int n) { return n >= 1 && n <= 64; }
   // Another op: the library's, per-op rounded, on the widened arguments;
   // its result is a new input (and its magnitude goes into the guard).
   bool library(Op op, const DG* a, const DG* b, bool gradient, DG& r) {

@@ -94,8 +94,8 @@ std::optional<std::string> affine_node(const Expr& e, const Node& n) {
       if (auto k = konst(n.b)) return "af_scale(" + v(n.a) + ", " + *k + ")";
       if (n.a == n.b) return "af_sq(" + v(n.a) + ")";
       return "af_mul(" + v(n.a) + ", " + v(n.b) + ")";
-    case Op::PowI:
-      if (n.n < 0) return std::nullopt;
+    case Op::PowI:  // (af_powi's error bound is linear in n: small n only)
+      if (n.n < 0 || n.n > 64) return std::nullopt;
       if (n.n == 2) return "af_sq(" + v(n.a) + ")";
       return "af_powi(" + v(n.a) + ", " + std::to_string(n.n) + ")";
     case Op::Div:
@@ -229,6 +229,7 @@ std::string library_sections(const std::string& lib, const std::vector<std::stri
 
 std::string assemble_shader(const Expr& e, const std::string& pass, const std::vector<Evaluator>& evaluators,
                             const ShaderOptions& opts) {
+  check_float_constants(e);  // a constant past float range would be infinite on the device
   std::vector<std::string> ops;
   for (Op op : e.ops_used()) ops.emplace_back(info(op).name);
   // Every pass builds world boxes with interval add and mul.

@@ -2,6 +2,7 @@
 // subexpression is one node), constants are folded, and every node comes after
 // its arguments, so the node order is an evaluation order.
 #pragma once
+#include <cstddef>
 #include <map>
 #include <string>
 #include <vector>
@@ -28,9 +29,27 @@ struct Expr {
   bool uses(Op op) const;
 };
 
+// Limits on a formula (docs/spec.md §7): its length in bytes, and the
+// depth of its nesting (parentheses, function calls and the right operand
+// of '^' together), which bounds the parser's recursion. Both are far above
+// any formula written by hand, and leave room for generated models.
+inline constexpr size_t kMaxFormulaLength = 1000000;
+inline constexpr int kMaxFormulaDepth = 1000;
+
 // Parses `formula` (docs/spec.md §2 "Formula syntax") with named parameters
-// substituted as constants. Throws ParseError with the column.
+// substituted as constants. Throws ParseError with the column (in code
+// points), or Error(ErrorKind::Parse) for a formula over kMaxFormulaLength.
 Expr parse(const std::string& formula, const std::map<std::string, double>& params = {});
+
+// The formula as messages show it: valid UTF-8, each byte that is not
+// part of a UTF-8 sequence replaced by U+FFFD (so columns still count code
+// points). For callers that rethrow a ParseError with more context.
+std::string shown_formula(const std::string& formula);
+
+// Throws ParseError at the constant's column if a constant of `e` (after
+// folding) is outside float range: the device evaluates in float, where it
+// would be infinite. (The CPU evaluators, in double, do not need this.)
+void check_float_constants(const Expr& e);
 
 // A readable rendering of the DAG, for debugging (`beamcast eval --dump`).
 std::string to_string(const Expr& e);

@@ -90,10 +90,20 @@ Interval div(Interval a, Interval b) {
   return {-kInf, kInf};  // 0 strictly inside b
 }
 
-// Integer power of a non-negative end point, every product rounded in `mode`.
+// Integer power of a non-negative end point, every product rounded in
+// `mode` (products of non-negative numbers are monotone, so each rounding
+// in one direction keeps the bound). Small n by n products; larger n by
+// repeated squaring, in O(log n) products.
 double pown_nonneg(int mode, double v, int n) {
   double r = 1.0;
-  for (int i = 0; i < n; ++i) r = rnd<'*'>(mode, r, v);
+  if (n <= 64) {
+    for (int i = 0; i < n; ++i) r = rnd<'*'>(mode, r, v);
+    return r;
+  }
+  for (double sq = v; n > 0; n >>= 1) {
+    if (n & 1) r = rnd<'*'>(mode, r, sq);
+    if (n > 1) sq = rnd<'*'>(mode, sq, sq);
+  }
   return r;
 }
 Interval powi(Interval a, int n) {

@@ -60,8 +60,9 @@ constexpr const OpInfo& info(Op op) { return kOpInfo[static_cast<int>(op)]; }
 // The function of that name (sqrt, min, ...), if any.
 std::optional<Op> function_by_name(std::string_view name);
 
-// Largest |n| accepted as an integer power x^n: beyond 64 any float base other
-// than ~1 overflows or underflows, so larger exponents are taken as real powers.
-inline constexpr int kMaxIntPower = 64;
+// Largest |n| accepted as an integer power x^n (a larger integer exponent is
+// a formula error): every evaluator takes any |n| up to it, by repeated
+// squaring past 64, and n - 1 and -n stay inside int.
+inline constexpr int kMaxIntPower = 1 << 30;
 
 }  // namespace beamcast

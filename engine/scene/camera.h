@@ -1,4 +1,4 @@
-// The camera model of DESIGN.md §2, in double on the host: the same
+// The camera model of docs/spec.md §2, in double on the host: the same
 // formulas the passes use in float (shaders/ray/ray.comp make_ray).
 #pragma once
 #include <glm/glm.hpp>

@@ -217,20 +217,39 @@ vec2 i_div(vec2 a, vec2 b) {
 }
 
 //@section powi needs div
-// v^n for v >= 0, rounded down / up after every multiply (monotone in v).
+// v^n for v >= 0, n >= 1, rounded down / up after every multiply (monotone
+// in v). Up to n = 64 by n - 1 products; beyond, by repeated squaring
+// (O(log n) products: any integer power is a power, docs/spec.md §2).
 float iv_pow_dn(float v, int n) {
-  float r = v;
-  for (int i = 1; i < n; ++i) r = max(0.0, dn(r * v));
+  if (n <= 64) {
+    float r = v;
+    for (int i = 1; i < n; ++i) r = max(0.0, dn(r * v));
+    return r;
+  }
+  float r = 1.0, sq = v;
+  for (; n > 0; n >>= 1) {
+    if ((n & 1) == 1) r = max(0.0, dn(r * sq));
+    if (n > 1) sq = max(0.0, dn(sq * sq));
+  }
   return r;
 }
 float iv_pow_up(float v, int n) {
-  float r = v;
-  for (int i = 1; i < n; ++i) r = up(r * v);
+  if (n <= 64) {
+    float r = v;
+    for (int i = 1; i < n; ++i) r = up(r * v);
+    return r;
+  }
+  float r = 1.0, sq = v;
+  for (; n > 0; n >>= 1) {
+    if ((n & 1) == 1) r = up(r * sq);
+    if (n > 1) sq = up(sq * sq);
+  }
   return r;
 }
-// x^n, n a nonzero integer constant: even powers fold the sign ([-1,2]^2 = [0,4]),
-// odd powers are monotone, negative powers are 1/x^|n|.
+// x^n, n an integer constant: even powers fold the sign ([-1,2]^2 = [0,4]),
+// odd powers are monotone, negative powers are 1/x^|n|, x^0 is 1.
 vec2 i_powi(vec2 a, int n) {
+  if (n == 0) return vec2(1.0);
   int m = abs(n);
   vec2 r;
   if ((m & 1) == 0) {
