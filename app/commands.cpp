@@ -134,6 +134,7 @@ int cmd_render(int argc, char** argv) {
 
   Expr checked = parse(scene.formula, scene.params);  // formula errors before any Vulkan work
   (void)checked;
+  for (const std::string& w : formula_warnings(scene)) std::cerr << "beamcast: warning: " << w << "\n";
   vk::Context ctx(context_options(a));
   Renderer renderer(ctx, scene, ro);
   RenderResult r = renderer.render(scene);

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "scene/scene.h"
@@ -260,6 +261,69 @@ TEST(Scene, LoadMissingFileIsIoError) {
   EXPECT_THROW(load_scene(out_dir().string()), Error);  // a directory
 }
 
+// --- formula errors name the file and the key --------------------------------
+
+// The ParseError parse_scene gives for a scene whose surface.f is `f`.
+std::optional<ParseError> formula_error(const std::string& f, const std::string& params = "") {
+  try {
+    parse_scene("[surface]\nf = \"" + f + "\"\n" + params, "dir/scene.toml");
+    ADD_FAILURE() << "accepted the formula " << f;
+  } catch (const ParseError& e) {
+    return e;
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not a ParseError: " << e.what();
+  }
+  return std::nullopt;
+}
+
+TEST(SceneFormula, ErrorNamesFileKeyColumnAndCaret) {
+  auto e = formula_error("x + q");
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->kind(), ErrorKind::Parse);
+  EXPECT_EQ(e->column(), 5);
+  EXPECT_EQ(e->reason(), "dir/scene.toml: surface.f: unknown name 'q'");
+  EXPECT_STREQ(e->what(),
+               "dir/scene.toml: surface.f: unknown name 'q' at column 5\n"
+               "  x + q\n"
+               "      ^");
+}
+
+TEST(SceneFormula, ParamsAndFloatRangeOfConstants) {
+  EXPECT_NO_THROW(parse_scene("[surface]\nf = \"x - k\"\n[params]\nk = 3e38\n", "s.toml"));
+  auto folded = formula_error("x - k*k", "[params]\nk = 1e20\n");
+  ASSERT_TRUE(folded);
+  EXPECT_EQ(folded->reason().rfind("dir/scene.toml: surface.f: the constant 1e+40 is outside float range", 0), 0u)
+      << folded->what();
+  EXPECT_EQ(folded->column(), 6);
+  auto domain = formula_error("x + sqrt(k)", "[params]\nk = -1\n");
+  ASSERT_TRUE(domain);
+  EXPECT_EQ(domain->reason(), "dir/scene.toml: surface.f: 'sqrt' is undefined for these constant arguments");
+}
+
+TEST(SceneFormula, NonAsciiMessageIsValidUtf8) {
+  auto e = formula_error("x \xC3\x97 y");  // U+00D7 MULTIPLICATION SIGN
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->column(), 3);
+  EXPECT_NE(std::string(e->what()).find("  x \xC3\x97 y\n    ^"), std::string::npos) << e->what();
+}
+
+// A formula too small for float over the box (1e-39 * sphere) would show
+// surface everywhere: a warning naming the file and the key; ordinary and
+// merely small formulas get none.
+TEST(SceneFormula, UnderflowingScaleIsWarned) {
+  auto scene = [](const std::string& f) {
+    return parse_scene("[surface]\nf = \"" + f + "\"\nbounds = [-2, 2, -2, 2, -2, 2]\n", "tiny.toml");
+  };
+  auto w = formula_warnings(scene("1e-39*(x^2 + y^2 + z^2 - 1)"));
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].rfind("tiny.toml: surface.f: the formula is at most 1.1e-38 in magnitude", 0), 0u) << w[0];
+  EXPECT_EQ(formula_warnings(scene("1e-39*x^2 + 1e-39*y^2 + 1e-39*z^2 - 1e-39")).size(), 1u);
+  EXPECT_TRUE(formula_warnings(scene("x^2 + y^2 + z^2 - 1")).empty());
+  EXPECT_TRUE(formula_warnings(scene("1e-20*(x^2 + y^2 + z^2 - 1)")).empty());
+  EXPECT_TRUE(formula_warnings(scene("x^2 + y^2 + z^2 - 1e-50")).empty());
+  EXPECT_TRUE(formula_warnings(scene("sqrt(-4 - x^2) + y")).empty()) << "undefined everywhere: nothing to scale";
+}
+
 // --- broken scenes ------------------------------------------------------------
 
 struct Broken {
@@ -334,6 +398,27 @@ INSTANTIATE_TEST_SUITE_P(
                "scene.toml: shading.color: expected an array of 3 numbers, got 2 elements"},
         Broken{"shading_negative", "[shading]\nbackground = [0, -1, 0]\n", "scene.toml: shading.background: "},
         Broken{"light_zero", "[shading]\nlight = [0, 0, 0]\n", "scene.toml: shading.light: must not be zero"},
+        // Numbers past what the device's floats hold (docs/spec.md §7).
+        Broken{"bounds_past_float", "bounds = [-1e39, 1, -1, 1, -1, 1]\n",
+               "scene.toml: surface.bounds: [-1e+39, 1, -1, 1, -1, 1] is too large for the device's float "
+               "arithmetic (each number at most 1e+30 in magnitude)"},
+        Broken{"bounds_same_float", "bounds = [1, 1.00000001, -1, 1, -1, 1]\n",
+               "scene.toml: surface.bounds: empty box in float: xmin (1) and xmax (1.00000001) are the same float"},
+        Broken{"eye_1e300", "[camera]\neye = [1e300, 0, 0]\n",
+               "scene.toml: camera.eye: [1e+300, 0, 0] is too large for the device's float arithmetic"},
+        Broken{"target_past_float", "[camera]\ntarget = [0, 0, -1e31]\n", "scene.toml: camera.target: [0, 0, -1e+31] is too large"},
+        Broken{"up_past_float", "[camera]\nup = [0, 0, 1e35]\n", "scene.toml: camera.up: [0, 0, 1e+35] is too large"},
+        Broken{"fovy_tiny", "[camera]\nfovy = 1e-40\n",
+               "scene.toml: camera.fovy: 1e-40 degrees is too small for the device's float arithmetic"},
+        Broken{"height_huge", "[camera]\nprojection = \"orthographic\"\nheight = 1e31\n",
+               "scene.toml: camera.height: 1e+31 is too large"},
+        Broken{"height_tiny", "[camera]\nprojection = \"orthographic\"\nheight = 1e-40\n",
+               "scene.toml: camera.height: 1e-40 is too small for the device's float arithmetic"},
+        Broken{"near_huge", "[camera]\nnear = 1e31\n", "scene.toml: camera.near: 1e+31 is too large"},
+        Broken{"param_past_float", "[params]\nk = 1e39\n",
+               "scene.toml: params.k: 1e+39 is too large for the device's float arithmetic"},
+        Broken{"color_huge", "[shading]\ncolor = [1e31, 0, 0]\n", "scene.toml: shading.color: [1e+31, 0, 0] is too large"},
+        Broken{"light_1e300", "[shading]\nlight = [1e300, 0, 0]\n", "scene.toml: shading.light: [1e+300, 0, 0] is too large"},
         // [render]: the method and its quality knobs.
         Broken{"render_unknown_key", "[render]\nsteps = 64\n", "scene.toml: render.steps: unknown key"},
         Broken{"render_unknown_method", "[render]\nmethod = \"march\"\n",

@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -21,6 +22,8 @@
 
 #include <toml++/toml.h>
 
+#include "expr/expr.h"
+#include "interval/interval.h"
 #include "util/error.h"
 
 namespace beamcast {
@@ -173,6 +176,24 @@ std::string show(const std::array<double, N>& a) {
   return s + "]";
 }
 
+// Every number of the scene reaches the device as a float. Positions,
+// sizes and colours stay within kMaxSceneMagnitude, float's range (3.4e38)
+// with room for the differences and quotients of the ray setup (box minus
+// eye over a direction component); parameters, which only enter the
+// formula's interval arithmetic, within float's range itself.
+template <size_t N>
+void check_magnitude(const std::string& src, const std::string& key, const std::array<double, N>& a,
+                     double limit = kMaxSceneMagnitude) {
+  for (double v : a)
+    if (!(std::fabs(v) <= limit))
+      fail(src, key,
+           (N == 1 ? fmt(v) : show(a)) + " is too large for the device's float arithmetic (each number at most " +
+               fmt(limit) + " in magnitude)");
+}
+void check_magnitude(const std::string& src, const std::string& key, double v, double limit = kMaxSceneMagnitude) {
+  check_magnitude<1>(src, key, std::array<double, 1>{v}, limit);
+}
+
 Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 double norm(const Vec3& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
 Vec3 cross(const Vec3& a, const Vec3& b) {
@@ -278,7 +299,68 @@ Scene parse_scene(const std::string& toml_text, const std::string& source) {
   }
   if (!have_f) fail(source, "surface.f", "missing (a scene needs a formula)");
   validate_scene(s);
+  check_formula(s, "surface.f");
   return s;
+}
+
+void check_formula(const Scene& s, const std::string& key) {
+  try {
+    check_float_constants(parse(s.formula, s.params));
+  } catch (const ParseError& e) {
+    throw ParseError(shown_formula(s.formula), e.column(), s.source + ": " + key + ": " + e.reason());
+  } catch (const Error& e) {
+    if (e.kind() != ErrorKind::Parse) throw;
+    throw Error(ErrorKind::Parse, s.source + ": " + key + ": " + e.what());
+  }
+}
+
+namespace {
+// The largest magnitude F's double enclosure reaches over the scene box,
+// from a 4 x 4 x 4 split of the box (splitting tightens the enclosure of
+// formulas with cancellation); +inf where any part is unbounded, -1 where
+// F is undefined on every part.
+double max_magnitude(const Expr& e, const std::array<double, 6>& b) {
+  constexpr int kSplit = 4;
+  auto part = [&](int axis, int k) {
+    const double lo = b[2 * axis], hi = b[2 * axis + 1], w = (hi - lo) / kSplit;
+    return Interval{std::fmin(lo + k * w, hi), k == kSplit - 1 ? hi : std::fmin(lo + (k + 1) * w, hi)};
+  };
+  std::vector<Interval> v(e.nodes.size());
+  double m = -1.0;
+  iv::RoundUpward up;
+  for (int c = 0; c < kSplit * kSplit * kSplit; ++c) {
+    const Interval box[3] = {part(0, c % kSplit), part(1, c / kSplit % kSplit), part(2, c / (kSplit * kSplit))};
+    bool empty = false;
+    for (size_t i = 0; i < e.nodes.size() && !empty; ++i) {
+      const Node& n = e.nodes[i];
+      switch (n.op) {
+        case Op::Const: v[i] = {n.lo, n.hi}; break;
+        case Op::VarX: v[i] = box[0]; break;
+        case Op::VarY: v[i] = box[1]; break;
+        case Op::VarZ: v[i] = box[2]; break;
+        default: v[i] = iv::apply_upward(n.op, v[n.a], n.b >= 0 ? v[n.b] : Interval{}, n.n); break;
+      }
+      empty = v[i].is_empty();
+    }
+    if (!empty) m = std::fmax(m, std::fmax(std::fabs(v[e.root].lo), std::fabs(v[e.root].hi)));
+  }
+  return m;
+}
+}  // namespace
+
+std::vector<std::string> formula_warnings(const Scene& s) {
+  std::vector<std::string> out;
+  const Expr e = parse(s.formula, s.params);
+  const double m = max_magnitude(e, s.bounds);
+  if (m >= 0.0 && m < kMinFormulaScale) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.3g", m);
+    out.push_back(s.source + ": surface.f: the formula is at most " + buf +
+                  " in magnitude over surface.bounds, too close to float's smallest normal number (1.2e-38) "
+                  "for the device's interval arithmetic, which would report surface everywhere; multiply it "
+                  "by a large constant (the surface F = 0 stays the same)");
+  }
+  return out;
 }
 
 Scene load_scene(const std::string& path) {
@@ -309,6 +391,7 @@ void validate_scene(const Scene& s) {
   if (s.formula.find_first_not_of(" \t\r\n") == std::string::npos) fail(src, "surface.f", "is empty");
 
   if (!all_finite(s.bounds)) fail(src, "surface.bounds", "must be finite numbers, got " + show(s.bounds));
+  check_magnitude(src, "surface.bounds", s.bounds);
   static const char* const kAxis[] = {"x", "y", "z"};
   for (int i = 0; i < 3; ++i) {
     const double lo = s.bounds[2 * i], hi = s.bounds[2 * i + 1];
@@ -316,6 +399,10 @@ void validate_scene(const Scene& s) {
       fail(src, "surface.bounds",
            std::string("empty box: ") + kAxis[i] + "min (" + fmt(lo) + ") must be less than " + kAxis[i] +
                "max (" + fmt(hi) + ")");
+    if (!(static_cast<float>(lo) < static_cast<float>(hi)))
+      fail(src, "surface.bounds",
+           std::string("empty box in float: ") + kAxis[i] + "min (" + fmt(lo) + ") and " + kAxis[i] + "max (" +
+               fmt(hi) + ") are the same float on the device");
   }
 
   for (const auto& [name, value] : s.params) {
@@ -323,11 +410,15 @@ void validate_scene(const Scene& s) {
     if (!is_identifier(name)) fail(src, key, "\"" + name + "\" is not a valid name (letters, digits, _)");
     if (is_reserved(name)) fail(src, key, "\"" + name + "\" is reserved (a variable, constant or function)");
     if (!std::isfinite(value)) fail(src, key, "must be a finite number, got " + fmt(value));
+    check_magnitude(src, key, value, std::numeric_limits<float>::max());
   }
 
   const Camera& c = s.camera;
   for (auto [key, v] : {std::pair{"camera.eye", &c.eye}, {"camera.target", &c.target}, {"camera.up", &c.up}})
     if (!all_finite(*v)) fail(src, key, "must be finite numbers, got " + show(*v));
+  // Magnitudes first: the tests below would overflow and blame the wrong key.
+  for (auto [key, v] : {std::pair{"camera.eye", &c.eye}, {"camera.target", &c.target}, {"camera.up", &c.up}})
+    check_magnitude(src, key, *v);
   const Vec3 dir = sub(c.target, c.eye);
   const double dist = norm(dir);
   if (dist == 0.0) fail(src, "camera.target", "equals camera.eye, so there is no view direction");
@@ -337,10 +428,19 @@ void validate_scene(const Scene& s) {
     fail(src, "camera.up", show(c.up) + " is parallel to the view direction");
   if (!(c.fovy_deg > 0.0 && c.fovy_deg < 180.0))
     fail(src, "camera.fovy", "must be in (0, 180) degrees, got " + fmt(c.fovy_deg));
+  // The device takes tan(fovy/2) (perspective) or height/2 (orthographic)
+  // as a float: it must not flush to 0.
+  const float kMinNormal = std::numeric_limits<float>::min();
+  if (!(static_cast<float>(std::tan(0.5 * c.fovy_deg * M_PI / 180.0)) >= kMinNormal))
+    fail(src, "camera.fovy", fmt(c.fovy_deg) + " degrees is too small for the device's float arithmetic");
   if (!(c.height > 0.0 && std::isfinite(c.height)))
     fail(src, "camera.height", "must be a positive number, got " + fmt(c.height));
+  check_magnitude(src, "camera.height", c.height);
+  if (!(static_cast<float>(0.5 * c.height) >= kMinNormal))
+    fail(src, "camera.height", fmt(c.height) + " is too small for the device's float arithmetic");
   if (!(c.near >= 0.0 && std::isfinite(c.near)))
     fail(src, "camera.near", "must be a finite number >= 0, got " + fmt(c.near));
+  check_magnitude(src, "camera.near", c.near);
 
   const std::string range = "must be between 1 and " + std::to_string(kMaxImageSide) + ", got ";
   if (s.image.width < 1 || s.image.width > kMaxImageSide)
@@ -355,8 +455,10 @@ void validate_scene(const Scene& s) {
     if (!all_finite(*v)) fail(src, key, "must be finite numbers, got " + show(*v));
     for (double x : *v)
       if (x < 0.0) fail(src, key, "components must be >= 0, got " + show(*v));
+    check_magnitude(src, key, *v);
   }
   if (!all_finite(sh.light)) fail(src, "shading.light", "must be finite numbers, got " + show(sh.light));
+  check_magnitude(src, "shading.light", sh.light);
   if (norm(sh.light) == 0.0) fail(src, "shading.light", "must not be zero");
 
   validate_render(s.render, src);

@@ -6,6 +6,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "scene/knobs.h"
 
@@ -69,8 +70,33 @@ inline constexpr int kMaxImageSide = 16384;
 // wrong types, wrong array lengths, invalid values (empty bounds, fovy outside
 // (0, 180), non-positive sizes, sizes above kMaxImageSide, beams_per_pixel not
 // 1 or 4, eye == target, up parallel to the view direction, unknown projection,
-// unknown method, quality knobs out of range: knob_problem).
+// unknown method, quality knobs out of range: knob_problem, numbers past
+// what the device's floats hold); a formula error in surface.f is a
+// ParseError naming the file and the key (check_formula).
 Scene parse_scene(const std::string& toml_text, const std::string& source);
+
+// The largest magnitude of a position, size or colour of a scene (bounds,
+// camera, shading; docs/spec.md §7): float's range with room for the ray
+// setup's differences and quotients.
+inline constexpr double kMaxSceneMagnitude = 1e30;
+
+// Parses the scene's formula with its parameters and checks its constants
+// against float range; a ParseError names the file and `key` (surface.f,
+// or the flag that gave the formula) before the column. parse_scene calls
+// it for surface.f.
+void check_formula(const Scene& s, const std::string& key);
+
+// The smallest magnitude a formula must reach over the scene box: the
+// device's interval arithmetic widens every bound by float's smallest normal
+// number (2^-126), so a formula whose values all lie below 2^-96 is lost
+// in that widening, and the whole box would look like surface.
+inline constexpr double kMinFormulaScale = 0x1p-96;
+
+// Warnings about a scene that renders but not as meant (docs/spec.md §7):
+// a formula too small in magnitude over the bounds for float (the largest
+// magnitude of its double enclosure over a split of the box is below
+// kMinFormulaScale). Throws the formula's ParseError as parse() does.
+std::vector<std::string> formula_warnings(const Scene& s);
 
 // Reads and parses a scene file (ErrorKind::Io if it cannot be read).
 Scene load_scene(const std::string& path);
