@@ -114,6 +114,7 @@ const std::vector<BadFormula>& bad_formulas() {
       {"1.2.3 + x", "malformed number '1.2.3'", 1},
       {"x + .", "malformed number '.'", 5},
       {"x - 1..", "malformed number '1..'", 5},
+      {"x --", kExpectedOperand, 5},
       {".e5", "malformed number '.e5'", 1},
       {"x + .e5", "malformed number '.e5'", 5},
       {"x*.E-3", "malformed number '.E'", 3},
@@ -310,6 +311,19 @@ TEST(ParserPrecedence, EvaluatesAsHandComputed) {
     double v = eval_point(e, c.x, c.y, c.z);
     EXPECT_LE(rel_err(v, c.expected), 1e-14) << "got " << v << ", want " << c.expected << "\n"
                                              << to_string(e);
+  }
+}
+
+// The number forms docs/spec.md §2 allows, each with its value.
+TEST(ParserNumbers, ValidFormsAndTheirValues) {
+  struct C {
+    const char* text;
+    double value;
+  };
+  for (C c : {C{"1.", 1.0}, C{".5", 0.5}, C{"1e-3", 1e-3}, C{"1E+3", 1e3}, C{"5.e2", 500.0}, C{"0.25e1", 2.5},
+              C{"007", 7.0}, C{".5E-1", 0.05}}) {
+    SCOPED_TRACE(c.text);
+    EXPECT_DOUBLE_EQ(eval_point(parse(std::string("x*0 + ") + c.text), 0, 0, 0), c.value);
   }
 }
 
