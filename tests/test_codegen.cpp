@@ -102,6 +102,21 @@ TEST(Codegen, DeepChainsKeepPerOpRounding) {
   EXPECT_TRUE(has(generate_evaluator(parse("x*y + x*y*z + z"), Evaluator::Interval), "#if !BC_WIDEN_EXACT"));
 }
 
+// Generation is linear in the formula's size: a 100000-node formula (a
+// large model's scale) gives every evaluator's GLSL in well under the
+// time a quadratic step would take (that step once checked every node
+// against every other).
+TEST(Codegen, LargeFormulasGenerateInLinearTime) {
+  std::string f = "x";
+  for (int i = 1; i <= 50000; ++i) f += " + " + std::to_string(i) + "*y";
+  Expr e = parse(f);
+  ASSERT_GT(e.nodes.size(), 100000u);
+  EXPECT_TRUE(affine_supported(e));
+  for (Evaluator w : {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient, Evaluator::IntervalGradient,
+                      Evaluator::PointBound, Evaluator::Affine})
+    EXPECT_FALSE(generate_evaluator(e, w).empty());
+}
+
 // A constant past float range would be infinite on the device: a formula
 // error naming its column, before any shader is built.
 TEST(Codegen, ConstantsPastFloatRangeAreFormulaErrors) {

@@ -126,8 +126,17 @@ std::string generate_affine_evaluator(const Expr& e) {
 }  // namespace
 
 bool affine_supported(const Expr& e) {
-  for (const Node& n : e.nodes)
-    if (e.uses(n.op) && !affine_node(e, n)) return false;  // (ops only unreachable nodes use do not count)
+  // Reachable nodes only (one pass from the root: the node order is an
+  // evaluation order), so a large formula costs linear time.
+  std::vector<char> live(e.nodes.size(), 0);
+  if (e.root >= 0) live[e.root] = 1;
+  for (size_t i = e.nodes.size(); i-- > 0;) {
+    if (!live[i]) continue;
+    const Node& n = e.nodes[i];
+    if (!affine_node(e, n)) return false;
+    if (n.a >= 0) live[n.a] = 1;
+    if (n.b >= 0) live[n.b] = 1;
+  }
   return true;
 }
 
