@@ -117,6 +117,22 @@ TEST(Codegen, LargeFormulasGenerateInLinearTime) {
     EXPECT_FALSE(generate_evaluator(e, w).empty());
 }
 
+// Deferred rounding's magnitude guard over many library results is built
+// in statements, not one expression nested as deep as the formula.
+TEST(Codegen, ManyLibraryOpsKeepTheGuardFlat) {
+  std::string f = "x";
+  for (int i = 1; i <= 200; ++i) f += " + sqrt(x*x + " + std::to_string(i) + ")";
+  Expr e = parse(f);
+  for (bool gradient : {false, true}) {
+    std::string body = generate_evaluator(e, gradient ? Evaluator::IntervalGradient : Evaluator::Interval);
+    ASSERT_TRUE(has(body, "#if !BC_WIDEN_EXACT")) << "deferred rounding applies";
+    EXPECT_TRUE(has(body, "bc_guard = max(bc_guard, ")) << body.substr(0, 2000);
+    EXPECT_FALSE(has(body, "max(max(max(max(")) << "nested guard";
+  }
+  std::string src = assemble_shader(e, "ray/ray.comp", {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, {});
+  EXPECT_NO_THROW(compile_compute(src, "guard.comp"));
+}
+
 // A constant past float range would be infinite on the device: a formula
 // error naming its column, before any shader is built.
 TEST(Codegen, ConstantsPastFloatRangeAreFormulaErrors) {

@@ -258,12 +258,22 @@ class DeferredEmitter : public EmitterBase {
   }
   // Every input and library result the outputs depend on is at most T in
   // magnitude (values; with `derivatives` also the gradients' components).
+  // Past 16 terms the maximum is accumulated in statements (`name`), not
+  // nested: an expression nested as deep as the formula has library ops
+  // would cost quadratic time here and deep recursion in the GLSL compiler.
   std::string guard(bool derivatives = false) const {
+    std::vector<std::string> ms = guard_;
+    if (derivatives) ms.insert(ms.end(), guard_d_.begin(), guard_d_.end());
+    const std::string t = " <= " + float_lit(static_cast<float>(t_));
+    if (ms.size() > 16) {
+      const std::string name = derivatives ? "bc_guard_d" : "bc_guard";
+      os_ << "  float " << name << " = max(max(mX, mY), mZ);\n";
+      for (const std::string& m : ms) os_ << "  " << name << " = max(" << name << ", " << m << ");\n";
+      return name + t;
+    }
     std::string g = "max(max(mX, mY), mZ)";
-    for (const std::string& m : guard_) g = "max(" + g + ", " + m + ")";
-    if (derivatives)
-      for (const std::string& m : guard_d_) g = "max(" + g + ", " + m + ")";
-    return g + " <= " + float_lit(static_cast<float>(t_));
+    for (const std::string& m : ms) g = "max(" + g + ", " + m + ")";
+    return g + t;
   }
 
   // The output: widened by its error bound (a constant is exact), and
@@ -297,7 +307,8 @@ bool emit_deferred(const Expr& e, bool gradient, bool point, int log2_t, std::os
   const std::string ok = em.guard();
   // (bc_empty: a library op's argument was wholly outside its domain.)
   if (gradient) {
-    os << "  bool bc_ok = " << ok << ", bc_ok_d = " << em.guard(true) << ";\n";
+    const std::string ok_d = em.guard(true);
+    os << "  bool bc_ok = " << ok << ", bc_ok_d = " << ok_d << ";\n";
     auto d = [&](const DQ& q) { return "bc_ok_d ? " + em.out(q) + " : IV_ENTIRE"; };
     os << "  return IG(bc_ok ? " << em.out(root.v) << " : IV_ENTIRE, " << d(root.d[0]) << ", " << d(root.d[1]) << ", "
        << d(root.d[2]) << ");\n";
