@@ -220,37 +220,31 @@ vec2 i_div(vec2 a, vec2 b) {
 // v^n for v >= 0, n >= 1, rounded down / up after every multiply (monotone
 // in v). Up to n = 64 by n - 1 products; beyond, by repeated squaring
 // (O(log n) products: any integer power is a power, docs/spec.md §2).
-float iv_pow_dn(float v, int n) {
-  if (n <= 64) {
-    float r = v;
-    for (int i = 1; i < n; ++i) r = max(0.0, dn(r * v));
-    return r;
-  }
+float iv_pow_large(float v, int n, bool upward) {
   float r = 1.0, sq = v;
   for (; n > 0; n >>= 1) {
-    if ((n & 1) == 1) r = max(0.0, dn(r * sq));
-    if (n > 1) sq = max(0.0, dn(sq * sq));
+    if ((n & 1) == 1) r = upward ? up(r * sq) : max(0.0, dn(r * sq));
+    if (n > 1) sq = upward ? up(sq * sq) : max(0.0, dn(sq * sq));
   }
   return r;
 }
+float iv_pow_dn(float v, int n) {
+  if (n > 64) return iv_pow_large(v, n, false);
+  float r = v;
+  for (int i = 1; i < n; ++i) r = max(0.0, dn(r * v));
+  return r;
+}
 float iv_pow_up(float v, int n) {
-  if (n <= 64) {
-    float r = v;
-    for (int i = 1; i < n; ++i) r = up(r * v);
-    return r;
-  }
-  float r = 1.0, sq = v;
-  for (; n > 0; n >>= 1) {
-    if ((n & 1) == 1) r = up(r * sq);
-    if (n > 1) sq = up(sq * sq);
-  }
+  if (n > 64) return iv_pow_large(v, n, true);
+  float r = v;
+  for (int i = 1; i < n; ++i) r = up(r * v);
   return r;
 }
 // x^n, n an integer constant: even powers fold the sign ([-1,2]^2 = [0,4]),
 // odd powers are monotone, negative powers are 1/x^|n|, x^0 is 1.
 vec2 i_powi(vec2 a, int n) {
-  if (n == 0) return vec2(1.0);
   int m = abs(n);
+  if (m == 0) return vec2(1.0);
   vec2 r;
   if ((m & 1) == 0) {
     float lo = (a.x <= 0.0 && a.y >= 0.0) ? 0.0 : min(abs(a.x), abs(a.y));
