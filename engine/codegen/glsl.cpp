@@ -160,7 +160,11 @@ std::string generate_evaluator(const Expr& e, Evaluator w) {
       case Op::VarX:
       case Op::VarY:
       case Op::VarZ: os << leaf_value(n, gradient); break;
-      case Op::PowI: os << P << "powi(v" << n.a << ", " << n.n << ")"; break;
+      // Past 64 (and x^0) the repeated-squaring helper; the small-n loop
+      // stays as the shader compiler has always unrolled it.
+      case Op::PowI:
+        os << P << (n.n == 0 || n.n > 64 || n.n < -64 ? "powi_large(v" : "powi(v") << n.a << ", " << n.n << ")";
+        break;
       case Op::Neg:
       case Op::Sqrt:
       case Op::Exp:

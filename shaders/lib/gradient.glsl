@@ -18,22 +18,22 @@ vec4 g_div(vec4 a, vec4 b) {
   return vec4(q, (a.yzw - q * b.yzw) / b.x);
 }
 //@section powi
-// Past |n| = 64 by repeated squaring (a^(|n|-1) and a^n); x^0 is 1.
-vec4 g_powi_large(vec4 a, int n) {
-  if (n == 0) return vec4(1.0, 0.0, 0.0, 0.0);
-  float r = 1.0, sq = a.x;  // a^(|n|-1)
-  for (int m = abs(n) - 1; m > 0; m >>= 1) {
-    if ((m & 1) == 1) r *= sq;
-    sq *= sq;
-  }
+vec4 g_powi(vec4 a, int n) {
+  float r = 1.0;  // a^(|n|-1)
+  for (int i = 1; i < abs(n); ++i) r *= a.x;
   if (n > 0) return g_chain(a, r * a.x, float(n) * r);
   float p = 1.0 / (r * a.x);  // a^n
   return g_chain(a, p, float(n) * p / a.x);
 }
-vec4 g_powi(vec4 a, int n) {
-  if (n == 0 || abs(n) > 64) return g_powi_large(a, n);
-  float r = 1.0;  // a^(|n|-1)
-  for (int i = 1; i < abs(n); ++i) r *= a.x;
+// n = 0 or |n| > 64 (the generator picks it: engine/codegen/glsl.cpp), by
+// repeated squaring: a^(|n|-1), then a^n.
+vec4 g_powi_large(vec4 a, int n) {
+  if (n == 0) return vec4(1.0, 0.0, 0.0, 0.0);
+  float r = 1.0, sq = a.x;
+  for (int m = abs(n) - 1; m > 0; m >>= 1) {
+    if ((m & 1) == 1) r *= sq;
+    sq *= sq;
+  }
   if (n > 0) return g_chain(a, r * a.x, float(n) * r);
   float p = 1.0 / (r * a.x);  // a^n
   return g_chain(a, p, float(n) * p / a.x);

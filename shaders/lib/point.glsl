@@ -17,20 +17,18 @@ float p_mul(float a, float b) { return a * b; }
 //@section div
 float p_div(float a, float b) { return a / b; }
 //@section powi
-// a^n: up to |n| = 64 by |n| products (the loop as the shader compiler
-// has always unrolled it); beyond, by repeated squaring.
+float p_powi(float a, int n) {
+  float r = 1.0;
+  for (int i = 0; i < abs(n); ++i) r *= a;
+  return n < 0 ? 1.0 / r : r;
+}
+// |n| > 64 (the generator picks it: engine/codegen/glsl.cpp), by repeated squaring.
 float p_powi_large(float a, int n) {
   float r = 1.0;
   for (int m = abs(n); m > 0; m >>= 1) {
     if ((m & 1) == 1) r *= a;
     a *= a;
   }
-  return n < 0 ? 1.0 / r : r;
-}
-float p_powi(float a, int n) {
-  if (abs(n) > 64) return p_powi_large(a, n);
-  float r = 1.0;
-  for (int i = 0; i < abs(n); ++i) r *= a;
   return n < 0 ? 1.0 / r : r;
 }
 //@section pow
