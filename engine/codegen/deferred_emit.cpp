@@ -93,7 +93,8 @@ class DeferredEmitter : public EmitterBase {
   // `point`: the inputs are a float point (X, Y, Z floats), every quantity
   // a float, and the output F's enclosure there (bc_f_point_bound).
   DeferredEmitter(std::ostringstream& os, double t, bool point = false) : EmitterBase(os), t_(t), point_(point) {}
-  bool failed = false;   // an op outside the polynomial set on an unknown operand
+  static constexpr int kMaxDepth = 2000;
+  bool failed = false;   // an op outside the polynomial set on an unknown operand, or too deep
   double max_mag = 0.0;  // the largest magnitude bound at input magnitude T
 
   // A constant's enclosure, as the output or as an interval operand.
@@ -128,6 +129,9 @@ class DeferredEmitter : public EmitterBase {
     return q;
   }
   DQ emit(const std::string& expr, const std::string& mag_expr, int depth, double mag_at_t) {
+    // out()'s widening factor (d + 2) u holds for d < 2000 only: deeper
+    // formulas keep the per-op rounding.
+    if (depth >= kMaxDepth) failed = true;
     std::string n = std::to_string(next_++);
     os_ << (point_ ? "  float t" : "  vec2 t") << n << " = " << expr << ";\n  float m" << n << " = " << mag_expr << ";\n";
     DQ q;
@@ -215,7 +219,9 @@ class DeferredEmitter : public EmitterBase {
     q.nonneg = n % 2 == 0 || a.nonneg;
     return q;
   }
-  static bool takes_powi(int n) { return n >= 1; }  // a negative power divides
+  // A negative power divides; past 64 the magnitude guard fails anyway
+  // (T^n > 2^100 for T >= 2^10), and n * depth must not overflow.
+  static bool takes_powi(int n) { return n >= 1 && n <= 64; }
   // Another op: the library's, per-op rounded, on the widened arguments;
   // its result is a new input (and its magnitude goes into the guard).
   bool library(Op op, const DG* a, const DG* b, bool gradient, DG& r) {
@@ -252,12 +258,22 @@ class DeferredEmitter : public EmitterBase {
   }
   // Every input and library result the outputs depend on is at most T in
   // magnitude (values; with `derivatives` also the gradients' components).
+  // Past 16 terms the maximum is accumulated in statements (`name`), not
+  // nested: an expression nested as deep as the formula has library ops
+  // would cost quadratic time here and deep recursion in the GLSL compiler.
   std::string guard(bool derivatives = false) const {
+    std::vector<std::string> ms = guard_;
+    if (derivatives) ms.insert(ms.end(), guard_d_.begin(), guard_d_.end());
+    const std::string t = " <= " + float_lit(static_cast<float>(t_));
+    if (ms.size() > 16) {
+      const std::string name = derivatives ? "bc_guard_d" : "bc_guard";
+      os_ << "  float " << name << " = max(max(mX, mY), mZ);\n";
+      for (const std::string& m : ms) os_ << "  " << name << " = max(" << name << ", " << m << ");\n";
+      return name + t;
+    }
     std::string g = "max(max(mX, mY), mZ)";
-    for (const std::string& m : guard_) g = "max(" + g + ", " + m + ")";
-    if (derivatives)
-      for (const std::string& m : guard_d_) g = "max(" + g + ", " + m + ")";
-    return g + " <= " + float_lit(static_cast<float>(t_));
+    for (const std::string& m : ms) g = "max(" + g + ", " + m + ")";
+    return g + t;
   }
 
   // The output: widened by its error bound (a constant is exact), and
@@ -291,7 +307,8 @@ bool emit_deferred(const Expr& e, bool gradient, bool point, int log2_t, std::os
   const std::string ok = em.guard();
   // (bc_empty: a library op's argument was wholly outside its domain.)
   if (gradient) {
-    os << "  bool bc_ok = " << ok << ", bc_ok_d = " << em.guard(true) << ";\n";
+    const std::string ok_d = em.guard(true);
+    os << "  bool bc_ok = " << ok << ", bc_ok_d = " << ok_d << ";\n";
     auto d = [&](const DQ& q) { return "bc_ok_d ? " + em.out(q) + " : IV_ENTIRE"; };
     os << "  return IG(bc_ok ? " << em.out(root.v) << " : IV_ENTIRE, " << d(root.d[0]) << ", " << d(root.d[1]) << ", "
        << d(root.d[2]) << ");\n";

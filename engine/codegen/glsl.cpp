@@ -94,8 +94,8 @@ std::optional<std::string> affine_node(const Expr& e, const Node& n) {
       if (auto k = konst(n.b)) return "af_scale(" + v(n.a) + ", " + *k + ")";
       if (n.a == n.b) return "af_sq(" + v(n.a) + ")";
       return "af_mul(" + v(n.a) + ", " + v(n.b) + ")";
-    case Op::PowI:
-      if (n.n < 0) return std::nullopt;
+    case Op::PowI:  // (af_powi's error bound is linear in n: small n only)
+      if (n.n < 0 || n.n > 64) return std::nullopt;
       if (n.n == 2) return "af_sq(" + v(n.a) + ")";
       return "af_powi(" + v(n.a) + ", " + std::to_string(n.n) + ")";
     case Op::Div:
@@ -126,8 +126,17 @@ std::string generate_affine_evaluator(const Expr& e) {
 }  // namespace
 
 bool affine_supported(const Expr& e) {
-  for (const Node& n : e.nodes)
-    if (e.uses(n.op) && !affine_node(e, n)) return false;  // (ops only unreachable nodes use do not count)
+  // Reachable nodes only (one pass from the root: the node order is an
+  // evaluation order), so a large formula costs linear time.
+  std::vector<char> live(e.nodes.size(), 0);
+  if (e.root >= 0) live[e.root] = 1;
+  for (size_t i = e.nodes.size(); i-- > 0;) {
+    if (!live[i]) continue;
+    const Node& n = e.nodes[i];
+    if (!affine_node(e, n)) return false;
+    if (n.a >= 0) live[n.a] = 1;
+    if (n.b >= 0) live[n.b] = 1;
+  }
   return true;
 }
 
@@ -151,7 +160,11 @@ std::string generate_evaluator(const Expr& e, Evaluator w) {
       case Op::VarX:
       case Op::VarY:
       case Op::VarZ: os << leaf_value(n, gradient); break;
-      case Op::PowI: os << P << "powi(v" << n.a << ", " << n.n << ")"; break;
+      // Past 64 (and x^0) the repeated-squaring helper; the small-n loop
+      // stays as the shader compiler has always unrolled it.
+      case Op::PowI:
+        os << P << (n.n == 0 || n.n > 64 || n.n < -64 ? "powi_large(v" : "powi(v") << n.a << ", " << n.n << ")";
+        break;
       case Op::Neg:
       case Op::Sqrt:
       case Op::Exp:
@@ -229,6 +242,7 @@ std::string library_sections(const std::string& lib, const std::vector<std::stri
 
 std::string assemble_shader(const Expr& e, const std::string& pass, const std::vector<Evaluator>& evaluators,
                             const ShaderOptions& opts) {
+  check_float_constants(e);  // a constant past float range would be infinite on the device
   std::vector<std::string> ops;
   for (Op op : e.ops_used()) ops.emplace_back(info(op).name);
   // Every pass builds world boxes with interval add and mul.

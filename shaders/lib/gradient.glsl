@@ -25,6 +25,19 @@ vec4 g_powi(vec4 a, int n) {
   float p = 1.0 / (r * a.x);  // a^n
   return g_chain(a, p, float(n) * p / a.x);
 }
+// n = 0 or |n| > 64 (the generator picks it: engine/codegen/glsl.cpp), by
+// repeated squaring: a^(|n|-1), then a^n.
+vec4 g_powi_large(vec4 a, int n) {
+  if (n == 0) return vec4(1.0, 0.0, 0.0, 0.0);
+  float r = 1.0, sq = a.x;
+  for (int m = abs(n) - 1; m > 0; m >>= 1) {
+    if ((m & 1) == 1) r *= sq;
+    sq *= sq;
+  }
+  if (n > 0) return g_chain(a, r * a.x, float(n) * r);
+  float p = 1.0 / (r * a.x);  // a^n
+  return g_chain(a, p, float(n) * p / a.x);
+}
 //@section pow
 vec4 g_pow(vec4 a, vec4 b) {
   float p = a.x > 0.0 ? pow(a.x, b.x) : uintBitsToFloat(0x7fc00000u);

@@ -22,6 +22,15 @@ float p_powi(float a, int n) {
   for (int i = 0; i < abs(n); ++i) r *= a;
   return n < 0 ? 1.0 / r : r;
 }
+// |n| > 64 (the generator picks it: engine/codegen/glsl.cpp), by repeated squaring.
+float p_powi_large(float a, int n) {
+  float r = 1.0;
+  for (int m = abs(n); m > 0; m >>= 1) {
+    if ((m & 1) == 1) r *= a;
+    a *= a;
+  }
+  return n < 0 ? 1.0 / r : r;
+}
 //@section pow
 float p_pow(float a, float b) { return a > 0.0 ? pow(a, b) : P_NAN; }
 //@section sqrt
