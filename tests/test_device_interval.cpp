@@ -331,7 +331,11 @@ TEST_P(DeviceGradientSoundness, DerivativesLieInTheDeviceEnclosures) {
   });
   EXPECT_EQ(violations, 0) << c.name << " (" << c.formula << ", widen " << (exact ? "exact" : "fast")
                            << "): " << violations << " of " << checked << " derivatives; first: " << first;
-  EXPECT_GT(checked, 3L * kBoxes * kPointsPerBox / 4) << "too few points with a finite gradient in " << c.name;
+  // Most of a giant power's derivatives overflow double (|x| > 1, or |z| < 1
+  // for its negative power), so fewer of its points have a finite gradient.
+  const long needed = std::string(c.name) == "powi_giant" ? 1L * kBoxes * kPointsPerBox / 8
+                                                          : 3L * kBoxes * kPointsPerBox / 4;
+  EXPECT_GT(checked, needed) << "too few points with a finite gradient in " << c.name;
   test::expect_no_validation();
 }
 
