@@ -18,6 +18,7 @@
 #include "image/image_io.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
+#include "io_error.h"
 
 namespace {
 
@@ -57,17 +58,6 @@ int expected_byte(float linear) {
   const float s = linear_to_srgb(linear);
   const float c = std::isnan(s) ? 0.0f : std::fmin(std::fmax(s, 0.0f), 1.0f);
   return static_cast<int>(std::lround(c * 255.0f));
-}
-
-std::string io_error_message(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::Io) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no error thrown";
-  return {};
 }
 
 TEST(ImageIo, LinearToSrgbMatchesTheStandard) {
@@ -170,20 +160,20 @@ TEST(ImageIo, UnwritablePathIsIoError) {
   const fs::path blocker = out_dir() / "blocker";
   std::ofstream(blocker) << "not a directory";
   const std::string png = (blocker / "frame.png").string(), exr = (blocker / "frame.exr").string();
-  EXPECT_NE(io_error_message([&] { write_color_image(test_frame(2, 2), png); }).find(png), std::string::npos);
-  EXPECT_NE(io_error_message([&] { write_exr(test_frame(2, 2), exr); }).find(exr), std::string::npos);
+  EXPECT_NE(test::io_error_message([&] { write_color_image(test_frame(2, 2), png); }).find(png), std::string::npos);
+  EXPECT_NE(test::io_error_message([&] { write_exr(test_frame(2, 2), exr); }).find(exr), std::string::npos);
 }
 
 TEST(ImageIo, UnknownExtensionIsIoError) {
   const std::string path = (out_dir() / "frame.nosuchformat").string();
-  const std::string msg = io_error_message([&] { write_color_image(test_frame(2, 2), path); });
+  const std::string msg = test::io_error_message([&] { write_color_image(test_frame(2, 2), path); });
   EXPECT_EQ(msg.rfind(path + ": ", 0), 0u) << msg;
 }
 
 TEST(ImageIo, ReadExrErrors) {
   const std::string missing = (out_dir() / "missing.exr").string();
   fs::remove(missing);
-  EXPECT_NE(io_error_message([&] { read_exr(missing); }).find(missing), std::string::npos);
+  EXPECT_NE(test::io_error_message([&] { read_exr(missing); }).find(missing), std::string::npos);
 
   // An EXR without the Z and N channels (e.g. from another tool).
   const std::string rgb = (out_dir() / "rgb_only.exr").string();
@@ -192,7 +182,7 @@ TEST(ImageIo, ReadExrErrors) {
   OIIO::ImageSpec spec(2, 2, 3, OIIO::TypeDesc::FLOAT);
   const std::vector<float> px(12, 0.5f);
   ASSERT_TRUE(out->open(rgb, spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data()) && out->close());
-  EXPECT_NE(io_error_message([&] { read_exr(rgb); }).find("no channel named A"), std::string::npos);
+  EXPECT_NE(test::io_error_message([&] { read_exr(rgb); }).find("no channel named A"), std::string::npos);
 }
 
 // Every format goes through util/atomic_file.h: a short write (the test hook,
@@ -212,7 +202,7 @@ TEST(ImageIo, AFailedWriteKeepsTheOldFileInEveryFormat) {
     const std::string old((std::istreambuf_iterator<char>(in)), {});
     for (int64_t limit : std::initializer_list<int64_t>{0, 7, static_cast<int64_t>(old.size())}) {
       set_write_limit_for_testing(limit);
-      const std::string msg = io_error_message([&] { write(test_frame(9, 7)); });
+      const std::string msg = test::io_error_message([&] { write(test_frame(9, 7)); });
       set_write_limit_for_testing(-1);
       EXPECT_EQ(msg.rfind(path + ": ", 0), 0u) << msg;
       std::ifstream again(path, std::ios::binary);
@@ -235,7 +225,7 @@ TEST(ImageIo, ExrBytesInMemoryRoundTripAndDamageIsAnIoError) {
   expect_bits_equal(f.normal, g.normal, "normal");
   EXPECT_EQ(attrs["key"], "value");
   for (size_t n : {size_t{0}, size_t{10}, bytes.size() / 2, bytes.size() - 1})
-    EXPECT_NE(io_error_message([&] { decode_exr(bytes.substr(0, n), "mem.exr"); }).find("mem.exr"), std::string::npos)
+    EXPECT_NE(test::io_error_message([&] { decode_exr(bytes.substr(0, n), "mem.exr"); }).find("mem.exr"), std::string::npos)
         << "cut at " << n;
 }
 

@@ -26,6 +26,7 @@
 #include "util/atomic_file.h"
 #include "util/cache.h"
 #include "util/error.h"
+#include "io_error.h"
 
 namespace beamcast {
 namespace {
@@ -43,18 +44,6 @@ std::set<std::string> names_in(const fs::path& dir) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) out.insert(e.path().filename().string());
   return out;
-}
-
-// The message of the Error(Io) that `fn` throws.
-std::string io_error(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::Io) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << "no error thrown";
-  return {};
 }
 
 // A fresh folder per test, and the write limit lifted after it.
@@ -94,7 +83,7 @@ TEST_F(Outputs, AShortWriteAtAnyPointKeepsTheOldFile) {
   for (int64_t limit : {0, 1, 4095, 4096, 65537, 99999}) {
     SCOPED_TRACE("limit " + std::to_string(limit));
     set_write_limit_for_testing(limit);
-    const std::string msg = io_error([&] { write_file_atomically(p.string(), big); });
+    const std::string msg = test::io_error_message([&] { write_file_atomically(p.string(), big); });
     EXPECT_EQ(msg.rfind(p.string() + ": ", 0), 0u) << msg;
     EXPECT_TRUE(contains(msg, std::strerror(ENOSPC))) << msg;
     EXPECT_EQ(slurp(p), "the old contents");
@@ -107,7 +96,7 @@ TEST_F(Outputs, AShortWriteAtAnyPointKeepsTheOldFile) {
 
 TEST_F(Outputs, AFailedNewFileLeavesNothing) {
   set_write_limit_for_testing(3);
-  io_error([&] { write_file_atomically((dir_ / "new.txt").string(), "four or more bytes"); });
+  test::io_error_message([&] { write_file_atomically((dir_ / "new.txt").string(), "four or more bytes"); });
   EXPECT_TRUE(names_in(dir_).empty());
 }
 
@@ -123,7 +112,7 @@ TEST_F(Outputs, ASetIsReplacedWhollyOrNotAtAll) {
     OutputFiles set;
     set.stage(a.string(), std::string(2000, 'a'));
     set.stage(b.string(), std::string(3000, 'b'));
-    const std::string msg = io_error([&] { set.stage(c.string(), std::string(500, 'c')); });
+    const std::string msg = test::io_error_message([&] { set.stage(c.string(), std::string(500, 'c')); });
     EXPECT_EQ(msg.rfind(c.string() + ": ", 0), 0u) << msg;
   }
   EXPECT_EQ(slurp(a), "old a");
@@ -158,7 +147,7 @@ TEST_F(Outputs, AFullDiskIsSeenWithoutTheHook) {
   OutputFiles set;
   set.stage(a.string(), "new");
   set.stage("/dev/full", "anything");
-  const std::string msg = io_error([&] { set.commit(); });
+  const std::string msg = test::io_error_message([&] { set.commit(); });
   EXPECT_EQ(msg.rfind("/dev/full: ", 0), 0u) << msg;
   EXPECT_TRUE(contains(msg, std::strerror(ENOSPC))) << msg;
   EXPECT_EQ(slurp(a), "old");  // streams are written before any rename
@@ -177,7 +166,7 @@ TEST_F(Outputs, StreamsAreWrittenInPlace) {
   EXPECT_EQ(::read(fds[0], buf, sizeof buf - 1), 16);
   EXPECT_STREQ(buf, "through the pipe");
   const std::string read_end = "/dev/fd/" + std::to_string(fds[0]);
-  EXPECT_TRUE(contains(io_error([&] { check_output_path(read_end); }), "not open for writing"));
+  EXPECT_TRUE(contains(test::io_error_message([&] { check_output_path(read_end); }), "not open for writing"));
   ::close(fds[0]);
   ::close(fds[1]);
 }
@@ -212,7 +201,7 @@ TEST_F(Outputs, CheckOutputPathNamesWhatIsWrong) {
   };
   for (const Case& c : bad) {
     SCOPED_TRACE(c.path);
-    const std::string msg = io_error([&] { check_output_path(c.path); });
+    const std::string msg = test::io_error_message([&] { check_output_path(c.path); });
     EXPECT_TRUE(contains(msg, c.words)) << msg;
     if (!c.path.empty()) {
       EXPECT_EQ(msg.rfind(c.path + ": ", 0), 0u) << msg;
@@ -225,9 +214,9 @@ TEST_F(Outputs, CheckOutputPathNamesWhatIsWrong) {
   EXPECT_FALSE(fs::exists("relative.png"));
   if (::geteuid() != 0) {  // permissions do not bind root
     fs::permissions(blocker, fs::perms::owner_read);
-    EXPECT_TRUE(contains(io_error([&] { check_output_path(blocker.string()); }), "not writable"));
+    EXPECT_TRUE(contains(test::io_error_message([&] { check_output_path(blocker.string()); }), "not writable"));
     fs::permissions(dir_ / "folder", fs::perms::owner_read | fs::perms::owner_exec);
-    EXPECT_TRUE(contains(io_error([&] { check_output_path((dir_ / "folder" / "a.png").string()); }),
+    EXPECT_TRUE(contains(test::io_error_message([&] { check_output_path((dir_ / "folder" / "a.png").string()); }),
                          "cannot create files in"));
   }
 }
