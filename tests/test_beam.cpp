@@ -404,9 +404,9 @@ Scene far_sphere_expanded(int side) {
   return s;
 }
 
-// Renders the expanded far sphere at budgets past the loop limit; `strict`
-// also asks for no pixel missed against the reference.
-void expect_undecided_drawn_as_hits(Method m, bool strict) {
+// Renders the expanded far sphere at budgets past the loop limit: undecided
+// searches reported, and no pixel missed against the reference.
+void expect_undecided_drawn_as_hits(Method m) {
   Scene s = far_sphere_expanded(16);
   Frame ref = far_sphere_reference(s);
   for (uint32_t budget : {65535u, 1u << 20, 1u << 24}) {
@@ -420,27 +420,45 @@ void expect_undecided_drawn_as_hits(Method m, bool strict) {
     EXPECT_GT(mt.reference_hits, 0u);
     // The old failure: an empty image with 0 undecided.
     EXPECT_GT(mt.method_hits, mt.reference_hits / 2) << to_json(mt);
-    if (strict) {
-      EXPECT_EQ(mt.missed, 0u) << to_json(mt);
-    }
+    EXPECT_EQ(mt.missed, 0u) << to_json(mt);
     EXPECT_EQ(mt.nan_pixels, 0u);
   }
   test::expect_no_validation();
 }
 
 TEST(BeamLoopAllowance, RayUndecidedBeyondTheLoopLimitIsReportedAndDrawnAsHits) {
-  expect_undecided_drawn_as_hits(Method::Ray, true);
+  expect_undecided_drawn_as_hits(Method::Ray);
 }
 
-TEST(BeamLoopAllowance, BeamUndecidedBeyondTheLoopLimitIsReported) {
-  expect_undecided_drawn_as_hits(Method::Beam, false);
+// The pixels once missed here (4 of 230 at 16^2, in some runs) were
+// shading's: its refilling search's subgroups were cut by the device's
+// limit, uncounted loops passed once per iteration, and lost their pixels
+// in progress; the search queue's tail, which follows thread timing.
+TEST(BeamLoopAllowance, BeamUndecidedBeyondTheLoopLimitIsNeverAMiss) {
+  expect_undecided_drawn_as_hits(Method::Beam);
 }
 
-// Open (issue 20): where the casts reach their loop allowance, a few pixels
-// (4 of 230 at 16^2) are still missed in some runs, depending on which beams
-// share a subgroup; run with --gtest_also_run_disabled_tests.
-TEST(BeamLoopAllowance, DISABLED_BeamUndecidedBeyondTheLoopLimitIsNeverAMiss) {
-  expect_undecided_drawn_as_hits(Method::Beam, true);
+// Loops the passes do not count: an evaluator's that the compiler keeps
+// (lavapipe unrolls x^33's product loop, not x^64's) spend the device's
+// limit at every node, so the counted caps alone let a search be cut and
+// read as "no root" (the ray method drew this frame empty, 0 undecided, at
+// the default budget). A term too small to move the surface (below 2e-19
+// in the box) adds such a loop to the expanded far sphere.
+TEST(BeamLoopAllowance, EvaluatorLoopsNeverTurnUndecidedIntoMisses) {
+  Scene s = far_sphere_expanded(16);
+  s.formula += " + 1e-30*(x - 1000)^64";
+  Frame ref = far_sphere_reference(s);
+  for (Method m : {Method::Ray, Method::Beam}) {
+    RenderOptions ro;
+    ro.method = m;
+    RenderResult r = Renderer(test::device(), s, ro).render(s);
+    Metrics mt = compare(r.frame, ref);
+    SCOPED_TRACE(method_name(m));
+    EXPECT_GT(r.stats.undecided, 0u);
+    EXPECT_GT(mt.reference_hits, 0u);
+    EXPECT_EQ(mt.missed, 0u) << to_json(mt);
+  }
+  test::expect_no_validation();
 }
 
 // Which pixels share a subgroup depends on the order the queues fill in,

@@ -28,7 +28,7 @@ static_assert(sizeof(CastPass) == 18 * 4 && offsetof(CastPass, grid_size) % 8 ==
 static_assert(sizeof(ProbePass) == 12 * 4 && offsetof(ProbePass, grid_size) % 8 == 0);
 static_assert(sizeof(ArgsPass) == 6 * 4);
 static_assert(sizeof(ShadePixelsPass) == 7 * 4 && sizeof(ShadeHitsPass) == 5 * 4);
-static_assert(sizeof(ShadeMarchPass) == 8 * 4 && sizeof(ShadeSearchPass) == 8 * 4);
+static_assert(sizeof(ShadeMarchPass) == 8 * 4 && sizeof(ShadeSearchPass) == 7 * 4);
 static_assert(sizeof(CastPass) <= 128 && sizeof(ProbePass) <= 128, "push constants: 128 bytes are guaranteed");
 static_assert(sizeof(EvalParams) == 16);
 static_assert(sizeof(Pixel) == 32);

@@ -73,21 +73,19 @@ void BeamScheduler::record_shading(vk::Recorder& rec) const {
   sp.in_capacity = q.pixel_capacity;
   sp.count_slot = search_slot;
   sp.refill_lanes = refill ? refill_lanes_ : 0u;
-  sp.retry_queue = q.march_queue;  // free once the march has run
-  sp.retry_slot = gpu::kCounterSearchRetry;
   rec.dispatch_indirect(refill ? *shade_search_refill_ : *shade_search_, *args_, args_at(gpu::kSearchSlot), &sp,
                         "shade search");
   if (!refill) return;
-  // The pixels the refilling search handed on when a subgroup's loop
-  // allowance ran out (shade_search_refill.comp), one per invocation, from
-  // their start: their outcome is then their own. (An args entry no probed
-  // grid uses: no grid reaches the search slot's level.)
+  // The pixels the refilling search left unwritten when a subgroup's loop
+  // allowance ran out (shade_search_refill.comp), one per invocation over
+  // the same queue, from their start: their outcome is then their own.
+  // (An args entry no probed grid uses: no grid reaches the search slot's
+  // level.)
   const uint32_t retry_entry = gpu::kMaxBeamLevels + gpu::kSearchSlot;
-  args(gpu::kCounterSearchRetry, retry_entry, 0, true);
+  args(search_slot, retry_entry, 0, false);
   gpu::ShadeSearchPass rp = sp;
-  rp.in_queue = q.march_queue;
-  rp.count_slot = gpu::kCounterSearchRetry;
   rp.refill_lanes = 0u;
+  rp.skip_written = 1u;
   rec.dispatch_indirect(*shade_search_, *args_, args_at(retry_entry), &rp, "shade search retry");
 }
 

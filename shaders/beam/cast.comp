@@ -513,6 +513,17 @@ void main() {
       fin = false;
     }
   }
+  // Cut by the device's own loop limit (loops no pass counts, such as an
+  // evaluator's: loop_allowance_spent): the beam in progress is undecided
+  // from its segment's start, never lost. (Beams the lane had not taken
+  // yet are: docs/spec.md §7.)
+  if (live && loop_allowance_spent()) {
+    if (!fin) {
+      g_undecided++;
+      b.piece = vec2(b.lo, b.w1);
+    }
+    finish_beam(b);
+  }
 #else
   // Without subgroup votes the count is the lane's own (the device's loops
   // have no known limit; the count still bounds each lane's work).

@@ -52,8 +52,9 @@ layout(std430, set = 0, binding = kBeamBindQueue) buffer Q { uvec2 queue[]; };
 // pass sets them (with one sample per pixel the work map's fill does), the
 // later passes add their own (each pixel has one writer per pass).
 layout(std430, set = 0, binding = kBeamBindWork) buffer Wk { uint work[]; };
-// The coverage plane: one float per pixel, zero unless the pixel is written.
-layout(std430, set = 0, binding = kBeamBindCoverage) writeonly buffer Cov { float covered[]; };
+// The coverage plane: one float per pixel, zero unless the pixel is written
+// (the search's retry reads it: ShadeSearchPass::skip_written).
+layout(std430, set = 0, binding = kBeamBindCoverage) buffer Cov { float covered[]; };
 
 // Writes pixel px and its coverage.
 void write_pixel(uvec2 px, vec4 rgba, vec4 zn) {

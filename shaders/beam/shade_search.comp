@@ -28,6 +28,7 @@ void main() {
   uvec2 entry;
   if (!queue_entry(pc.in_queue, pc.count_slot, pc.in_capacity, entry)) return;
   uvec2 px = grid_xy(entry.x, fp.size.x);
+  if (pc.skip_written == 1u && covered[entry.x] != 0.0) return;
   Acc acc = no_samples();
   // First every sample's march, then the interval search for the samples
   // that need it, one at a time (the loop runs as often as the subgroup's

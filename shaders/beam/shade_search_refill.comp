@@ -14,18 +14,18 @@ layout(push_constant) uniform P { ShadeSearchPass pc; };
 
 // Loop allowance: every lane runs every iteration of both loops (a lane with
 // nothing to step idles in the inner one), so g_loops counts the subgroup's
-// iterations, as lavapipe's limit does, and is the same on every lane. Once
-// it reaches kRefillLoopCap the invocation hands its pixel in progress and
-// those it has not taken to the retry queue, one iteration each, and stops;
-// the retry (shade_search.comp, one pixel per invocation) searches them
-// from their start under the same node cap, so a pixel's outcome does not
-// depend on which pixels shared its subgroup, which follows thread timing.
-const uint kRefillLoopCap = kLoopAllowance - (kPersistentItems + 2u) - 2u * (kRefineIterations + 2u);
-
-void retry(uint pixel) {
-  uint at = atomicAdd(counters[pc.retry_slot], 1u);
-  if (at < pc.in_capacity) queue[pc.retry_queue + at] = uvec2(pixel, 0u);
-}
+// iterations, as lavapipe's limit does, and is the same on every lane. Each
+// outer iteration also passes the refinement's loop (search_end below): at
+// least one iteration of the limit's even where no lane refines, as every
+// loop in a branch no lane takes. Once g_loops reaches kRefillLoopCap the
+// invocation stops, leaving its pixel in progress and those it has not taken
+// unwritten; the retry pass (shade_search.comp, one pixel per invocation)
+// searches every pixel of the queue this pass did not write, from its start
+// under the same node cap. So a pixel's outcome does not depend on which
+// pixels shared its subgroup (which follows thread timing), and a subgroup
+// the device's limit cuts short of the count (loops no pass counts: see
+// loop_allowance_spent) loses no pixel either.
+const uint kRefillLoopCap = kLoopAllowance - 2u * (kRefineIterations + 2u);
 
 void main() {
   load_camera();
@@ -43,15 +43,8 @@ void main() {
   bool far = false;
   uint iv0 = 0u, pt0 = 0u;  // this invocation's evaluation counts when the pixel started
   for (;;) {
-    g_loops++;
-    if (g_loops >= kRefillLoopCap) {
-      if (live) retry(pixel);
-      for (; i < count; i += lanes) {
-        g_loops++;
-        retry(queue[pc.in_queue + i].x);
-      }
-      break;
-    }
+    g_loops += 2u;  // this iteration, and the refinement loop's pass
+    if (g_loops >= kRefillLoopCap) break;
     if (!live && i < count) {
       pixel = queue[pc.in_queue + i].x;
       i += lanes;

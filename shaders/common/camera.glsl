@@ -13,3 +13,17 @@ void load_camera() {
   g_up = cam.up;
   g_depths = cam.box_depths;
 }
+
+// Whether this invocation's loop allowance is spent (kLoopAllowance,
+// shaders/common/types.h): lavapipe ends every loop of a subgroup silently
+// once its loops have run 65535 iterations in all, counting the loops no
+// pass counts (an evaluator's that the compiler kept, x^64's; one in a
+// branch no lane takes, passed once per iteration of the loop around it).
+// Past that point every loop runs its body once, so this loop of two
+// iterations, a count the compiler cannot know (g_depths is read at run
+// time), runs one. A search loop that ended there was cut, not finished.
+bool loop_allowance_spent() {
+  uint n = 0u, two = 2u + uint(g_depths.x > g_depths.y);
+  for (uint i = 0u; i < two; ++i) n++;
+  return n < 2u;
+}

@@ -146,6 +146,17 @@ bool search_step(inout RaySearch s) {
   return false;
 }
 
+// A search whose loop the device may have cut (loop_allowance_spent) and
+// that found nothing: undecided, as at its cap in search_step: its first
+// candidate, else the near end of the node it stopped at (everything nearer
+// was proven empty), never "no root".
+void search_cut(inout RaySearch s) {
+  if (s.refine || s.found >= 0.0) return;
+  g_undecided++;
+  uint level = uint(findMSB(s.n));
+  s.found = s.candidate >= 0.0 ? s.candidate : s.t0 + float(s.n - (1u << level)) * (s.span * exp2(-float(level)));
+}
+
 // The search's answer: its bracket refined to float resolution, or `found`.
 float search_end(RaySearch s) {
   return s.refine ? refine_sign_change(s.o, s.d, s.bracket.x, s.bracket.y, s.bracket.z, s.bracket.w) : s.found;
@@ -158,5 +169,6 @@ float search_end(RaySearch s) {
 float search(vec3 o, vec3 d, float t0, float t1, uint first_level) {
   RaySearch s = search_begin(o, d, t0, t1, first_level);
   while (!search_step(s)) {}
+  if (loop_allowance_spent()) search_cut(s);
   return search_end(s);
 }

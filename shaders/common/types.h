@@ -86,10 +86,7 @@ BC_CONST kHitsSlot = kMaxBeamLevels - 3;
 BC_CONST kCounterLevelEvals = kCounterQueue + kMaxBeamLevels;  // + level: interval evaluations of that grid
 // + level: beams of a probed grid that the probe could not settle (then cast)
 BC_CONST kCounterProbeCast = kCounterLevelEvals + kMaxBeamLevels;
-// Pixels shading's refilling search handed to its retry (a pass of one
-// pixel per invocation) when its subgroup's loop allowance ran out.
-BC_CONST kCounterSearchRetry = kCounterProbeCast + kMaxBeamLevels;
-BC_CONST kCounterCount = kCounterSearchRetry + 1;
+BC_CONST kCounterCount = kCounterProbeCast + kMaxBeamLevels;
 // The casts' enclosures of F over a piece (shaders/beam/cast.comp's
 // BC_CAST_FORM; the host's CastForm): macros, so the GLSL preprocessor
 // picks the code by them.
@@ -230,10 +227,9 @@ struct ShadeSearchPass {
   uint work_map, work_offset;
   uint in_queue, in_capacity, count_slot;
   uint refill_lanes;  // the refilling pass's threshold, as CastPass's
-  // Where the refilling pass hands the pixels it could not finish in its
-  // loop allowance (the queue's offset, with in_capacity entries, and its
-  // counter slot), for the one-pixel-per-invocation pass to search.
-  uint retry_queue, retry_slot;
+  // 1: the retry after the refilling pass (one pixel per invocation over the
+  // same queue): a pixel that pass wrote (its coverage is set) is skipped.
+  uint skip_written;
 };
 
 // The regions of the beam caster's queue buffer (entries of a uvec2),
