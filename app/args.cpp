@@ -194,7 +194,13 @@ RenderCommandLine parse_render_command_line(int argc, char** argv, const SceneLo
   c.scene = scene_from_args(a, "render", load);
   // Flags override the scene's [render] keys, each checked as it is read.
   RenderSettings& rs = c.scene.render;
-  if (auto m = a.get("--method")) rs.method = method_by_name(*m);
+  if (auto m = a.get("--method")) {
+    try {
+      rs.method = method_by_name(*m);
+    } catch (const Error& e) {
+      throw Error(ErrorKind::Usage, "--method: " + std::string(e.what()));
+    }
+  }
   apply_knob_flags(a, rs);
   validate_scene(c.scene);
   const std::string widen = a.get("--widen").value_or("fast");

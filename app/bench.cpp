@@ -96,7 +96,7 @@ int cmd_bench(int argc, char** argv) {
   Args a(argc, argv, 2, {"--suite", "--scenes", "--frames", "--width", "--out", "--device"}, {});
   std::string suite = a.get("--suite").value_or("methods");
   std::string dir = a.get("--scenes").value_or("scenes");
-  int frames = a.get_int("--frames", 5), size = a.get_int("--width", 512);
+  int frames = a.get_int("--frames", 5), size = a.get_int("--width", 512, 1, kMaxImageSide);
   if (frames < 1 || frames > 100) throw Error(ErrorKind::Usage, "--frames must be in [1, 100]");
   std::vector<std::string> scenes = {"torus", "kummer", "barth", "tangle", "blobs"};
   std::vector<Config> configs;
@@ -111,13 +111,12 @@ int cmd_bench(int argc, char** argv) {
       configs.push_back(c);
     }
   } else {
-    throw Error(ErrorKind::Usage, "unknown suite '" + suite + "' (known: methods, tiles)");
+    throw Error(ErrorKind::Usage, "--suite: unknown suite '" + suite + "' (known: methods, tiles, quick, gallery, full, stress, tiny)");
   }
   const std::string out = a.get("--out").value_or("bench/results");
   for (const char* ext : {".json", ".csv"}) check_output_path(out + "/" + suite + ext);  // before the work
-  vk::ContextOptions co;
-  co.device = a.get("--device").value_or("");
-  vk::Context ctx(co);
+  const std::unique_ptr<vk::Context> device = open_device(a.get("--device").value_or(""), false);
+  vk::Context& ctx = *device;
   std::printf("beamcast bench --suite %s on %s (%s), %dx%d, median of %d frames\n", suite.c_str(),
               ctx.info().name.c_str(), ctx.info().driver.c_str(), size, size, frames);
   std::printf("%-8s %-14s %10s %10s %10s %9s %9s %9s\n", "scene", "config", "device ms", "wall ms", "compile", "iv/px",

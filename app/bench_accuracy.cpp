@@ -146,7 +146,7 @@ Suite make_suite(const std::string& name, const std::string& dir) {
     s.bpps = {1};
     s.settings = {beam(1, true), ray(16, true), sample(256, true)};
   } else {
-    throw Error(ErrorKind::Usage, "unknown suite '" + name + "' (known: methods, tiles, quick, gallery, full, stress, tiny)");
+    throw Error(ErrorKind::Usage, "--suite: unknown suite '" + name + "' (known: methods, tiles, quick, gallery, full, stress, tiny)");
   }
   return s;
 }
@@ -262,8 +262,8 @@ int cmd_bench_accuracy(int argc, char** argv) {
   // (NaN pixels, undecided beams, stability and time still are). The stress
   // suite's expanded far sphere defeats interval arithmetic in double too:
   // its 64^2 reference runs for hours. 0: no limit.
-  const double ref_limit = std::atof(a.get("--reference-limit").value_or(suite.name == "stress" ? "90" : "0").c_str());
-  if (!(ref_limit >= 0.0)) throw Error(ErrorKind::Usage, "--reference-limit expects seconds >= 0");
+  const double ref_limit = a.get_number("--reference-limit", suite.name == "stress" ? 90.0 : 0.0);
+  if (!(ref_limit >= 0.0)) throw Error(ErrorKind::Usage, "--reference-limit: expects seconds >= 0");
   const std::string out = a.get("--out").value_or("bench/results");
   const std::string images = a.get("--save-images").value_or("");
   const std::string cache = a.has("--no-cache") ? std::string() : cache_dir();
@@ -276,9 +276,8 @@ int cmd_bench_accuracy(int argc, char** argv) {
   if (!images.empty()) check_output_path(images + "/" + suite.name + "_ref.exr");
   if (auto md = a.get("--results-md")) check_output_path(*md);  // written by the chart script, after the work
 
-  vk::ContextOptions co;
-  co.device = a.get("--device").value_or("");
-  vk::Context ctx(co);
+  const std::unique_ptr<vk::Context> device = open_device(a.get("--device").value_or(""), false);
+  vk::Context& ctx = *device;
   std::printf("beamcast bench --suite %s on %s (%s): %zu scenes x %zu sizes x %zu bpp x %zu settings, median of %d\n",
               suite.name.c_str(), ctx.info().name.c_str(), ctx.info().driver.c_str(), scenes.size(),
               suite.sizes.size(), suite.bpps.size(), suite.settings.size(), frames);

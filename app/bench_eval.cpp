@@ -49,9 +49,8 @@ int cmd_bench_eval(int argc, char** argv) {
   // A fresh SPIR-V cache so the compile cost is the first-run cost.
   std::filesystem::path fresh = std::filesystem::temp_directory_path() / ("beamcast-bench-" + std::to_string(getpid()));
   setenv("BEAMCAST_CACHE_DIR", fresh.c_str(), 1);
-  vk::ContextOptions co;
-  co.device = a.get("--device").value_or("");
-  vk::Context ctx(co);
+  const std::unique_ptr<vk::Context> device = open_device(a.get("--device").value_or(""), false);
+  vk::Context& ctx = *device;
 
   std::mt19937 rng(1);
   std::uniform_real_distribution<float> u(-1.5f, 1.5f), w(0.001f, 0.1f);

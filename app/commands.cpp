@@ -23,11 +23,20 @@
 
 namespace beamcast::app {
 
-static vk::ContextOptions context_options(const Args& a) {
+std::unique_ptr<vk::Context> open_device(const std::string& device, bool validate) {
   vk::ContextOptions o;
-  o.validate = a.has("--validate");
-  o.device = a.get("--device").value_or("");
-  return o;
+  o.validate = validate;
+  o.device = device;
+  try {
+    return std::make_unique<vk::Context>(o);
+  } catch (const Error& e) {
+    if (e.kind() != ErrorKind::Usage || device.empty()) throw;
+    throw Error(ErrorKind::Usage, "--device: " + std::string(e.what()));
+  }
+}
+
+static std::unique_ptr<vk::Context> open_device(const Args& a) {
+  return open_device(a.get("--device").value_or(""), a.has("--validate"));
 }
 
 
@@ -106,7 +115,8 @@ int cmd_render(int argc, char** argv) {
   Expr checked = parse(scene.formula, scene.params);  // formula errors before any Vulkan work
   (void)checked;
   for (const std::string& w : formula_warnings(scene)) std::cerr << "beamcast: warning: " << w << "\n";
-  vk::Context ctx(context_options(a));
+  const std::unique_ptr<vk::Context> device = open_device(a);
+  vk::Context& ctx = *device;
   Renderer renderer(ctx, scene, ro);
   RenderResult r = renderer.render(scene);
   write_render_outputs(a, png, r);
@@ -133,7 +143,8 @@ int cmd_eval(int argc, char** argv) {
     else std::printf("[%.17g, %.17g]\n", r.lo, r.hi);
     return 0;
   }
-  vk::Context ctx(context_options(a));
+  const std::unique_ptr<vk::Context> device = open_device(a);
+  vk::Context& ctx = *device;
   DeviceEvaluator ev(ctx, e, Evaluator::Interval);
   // Each bound is a float already (parse_eval_command_line).
   auto fl = [&](int i) { return static_cast<float>(v[i]); };

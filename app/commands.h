@@ -1,9 +1,19 @@
 #pragma once
+#include <memory>
 #include <string>
 
 #include "scene/scene.h"
 
+namespace beamcast::vk {
+class Context;
+}
+
 namespace beamcast::app {
+// The Vulkan device `device` names (--device; empty: the default), with
+// validation if asked: a name no device matches is a usage error naming
+// --device.
+std::unique_ptr<vk::Context> open_device(const std::string& device, bool validate);
+
 // scene_from_args and the parsing of each command line: app/args.h.
 // "[--samples N] [--depth-tol T] ...": the knob flags of `render`, from
 // scene/knobs.def, for the top-level usage.

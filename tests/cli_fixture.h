@@ -1,10 +1,12 @@
 // Runs the built `beamcast` binary as a user would, for the CLI tests: a
 // subprocess (fork/exec) in a given folder, stdin from /dev/null, stdout and
 // stderr captured separately (stderr is a file, not a terminal, so progress
-// bars stay silent), extra environment variables, and an alarm so a hung
-// child fails its test instead of the whole suite's timeout.
+// bars stay silent), extra environment variables, an optional limit on its
+// address space, and an alarm so a hung child fails its test instead of the
+// whole suite's timeout.
 #pragma once
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,7 +25,8 @@ namespace beamcast::test {
 inline const char* const kBeamcastBinary = BC_BINARY_DIR "/beamcast";
 
 struct CliOutcome {
-  int code = -1;  // exit status, or -1 if the child did not exit normally
+  int code = -1;    // exit status, or -1 if the child did not exit normally
+  int status = 0;   // as from waitpid
   std::string out, err;
   std::string describe() const {
     return "exit " + std::to_string(code) + "\n--- stdout ---\n" + out + "--- stderr ---\n" + err;
@@ -38,9 +41,12 @@ inline std::string slurp(const std::filesystem::path& p) {
 }
 
 // `beamcast ARGS...` with the working directory `dir` (which must exist; the
-// captured output goes to files there).
+// captured output goes to files there). `address_limit` bytes, if not 0:
+// the child's address space (RLIMIT_AS, which binds root too), a way to make
+// thread creation fail.
 inline CliOutcome run_beamcast(const std::filesystem::path& dir, std::vector<std::string> args,
-                               const std::map<std::string, std::string>& env = {}, unsigned timeout_s = 120) {
+                               const std::map<std::string, std::string>& env = {}, unsigned timeout_s = 120,
+                               rlim_t address_limit = 0) {
   CliOutcome r;
   const std::filesystem::path out = dir / ".stdout.txt", err = dir / ".stderr.txt";
   args.insert(args.begin(), kBeamcastBinary);
@@ -59,6 +65,10 @@ inline CliOutcome run_beamcast(const std::filesystem::path& dir, std::vector<std
     dup2(o, 1);
     dup2(e, 2);
     for (const auto& [k, v] : env) setenv(k.c_str(), v.c_str(), 1);
+    if (address_limit != 0) {
+      rlimit lim{address_limit, address_limit};
+      if (setrlimit(RLIMIT_AS, &lim) != 0) _exit(121);
+    }
     alarm(timeout_s);  // survives execv
     execv(kBeamcastBinary, argv.data());
     _exit(122);
@@ -66,6 +76,7 @@ inline CliOutcome run_beamcast(const std::filesystem::path& dir, std::vector<std
   int st = 0;
   while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
   }
+  r.status = st;
   r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   r.out = slurp(out);
   r.err = slurp(err);

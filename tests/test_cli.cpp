@@ -27,13 +27,14 @@
 #include <string>
 #include <vector>
 
+#include "cli_fixture.h"
 #include "scene/knobs.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-const char* const kBinary = BC_BINARY_DIR "/beamcast";
+const char* const kBinary = beamcast::test::kBeamcastBinary;
 
 struct Result {
   int status = 0;  // as from waitpid
@@ -51,12 +52,7 @@ struct Result {
   }
 };
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+const auto read_file = beamcast::test::slurp;
 
 std::vector<std::string> lines(const std::string& s) {
   std::vector<std::string> v;
@@ -95,43 +91,8 @@ class CliTest : public ::testing::Test {
   // (or replacing entries of) this process's environment. A child that runs
   // longer than 120 s is killed by SIGALRM (and the test then fails as a signal).
   Result run(const std::vector<std::string>& args, const std::map<std::string, std::string>& env = {}) {
-    Result r;
-    const fs::path out_path = dir_ / "stdout.txt", err_path = dir_ / "stderr.txt";
-    std::vector<std::string> argv_s{kBinary};
-    argv_s.insert(argv_s.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (auto& a : argv_s) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    std::fflush(nullptr);
-    pid_t pid = fork();
-    if (pid < 0) {
-      ADD_FAILURE() << "fork: " << std::strerror(errno);
-      return r;
-    }
-    if (pid == 0) {
-      int o = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      int e = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      int in = open("/dev/null", O_RDONLY);
-      if (o < 0 || e < 0 || in < 0) _exit(120);
-      dup2(in, 0);
-      dup2(o, 1);
-      dup2(e, 2);
-      close(in);
-      close(o);
-      close(e);
-      if (chdir(dir_.c_str()) != 0) _exit(121);
-      for (const auto& [k, v] : env) setenv(k.c_str(), v.c_str(), 1);
-      alarm(120);  // survives execv
-      execv(kBinary, argv.data());
-      _exit(122);
-    }
-    int st = 0;
-    while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
-    }
-    r.status = st;
-    r.out = read_file(out_path);
-    r.err = read_file(err_path);
-    return r;
+    beamcast::test::CliOutcome o = beamcast::test::run_beamcast(dir_, args, env);
+    return Result{o.status, o.out, o.err};
   }
 
   // A failure as a user should see it: a normal exit with `code`, a message

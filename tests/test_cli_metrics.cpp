@@ -3,10 +3,7 @@
 // BEAMCAST_CACHE_DIR pointing into it, exit codes checked (engine/util/error.h).
 #include <gtest/gtest.h>
 
-#include <fcntl.h>
 #include <sys/resource.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -25,7 +22,6 @@ namespace {
 namespace fs = std::filesystem;
 using beamcast::Frame;
 
-const char* const kBinary = beamcast::test::kBeamcastBinary;
 const std::string kSphere = std::string(BC_SOURCE_DIR) + "/scenes/sphere.toml";
 
 using beamcast::test::slurp;
@@ -40,7 +36,7 @@ class CliMetrics : public ::testing::Test {
     std::string tmpl = (fs::temp_directory_path() / "beamcast-cli-metrics-XXXXXX").string();
     ASSERT_NE(mkdtemp(tmpl.data()), nullptr) << std::strerror(errno);
     dir_ = tmpl;
-    ASSERT_TRUE(fs::exists(kBinary)) << kBinary << " is not built";
+    ASSERT_TRUE(fs::exists(beamcast::test::kBeamcastBinary)) << beamcast::test::kBeamcastBinary << " is not built";
   }
   void TearDown() override {
     std::error_code ec;
@@ -64,38 +60,10 @@ class CliMetrics : public ::testing::Test {
   fs::path dir_;
 };
 
-// `beamcast ARGS...` in `dir` with its address space limited to `bytes`
-// (RLIMIT_AS, which binds root too), stderr captured: a way to make thread
-// creation fail.
+// `beamcast ARGS...` in `dir` with its address space limited to `bytes`.
 Outcome run_with_address_limit(const fs::path& dir, std::vector<std::string> args, rlim_t bytes) {
-  Outcome r;
-  const fs::path err = dir / ".stderr.txt";
-  args.insert(args.begin(), kBinary);
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  std::fflush(nullptr);
-  pid_t pid = fork();
-  if (pid < 0) return r;
-  if (pid == 0) {
-    int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    int o = open("/dev/null", O_WRONLY);
-    if (e < 0 || o < 0 || chdir(dir.c_str()) != 0) _exit(120);
-    dup2(o, 1);
-    dup2(e, 2);
-    setenv("BEAMCAST_CACHE_DIR", (dir / "cache").c_str(), 1);
-    rlimit lim{bytes, bytes};
-    if (setrlimit(RLIMIT_AS, &lim) != 0) _exit(121);
-    alarm(120);
-    execv(kBinary, argv.data());
-    _exit(122);
-  }
-  int st = 0;
-  while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
-  }
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  r.err = slurp(err);
-  return r;
+  return beamcast::test::run_beamcast(dir, std::move(args), {{"BEAMCAST_CACHE_DIR", (dir / "cache").string()}}, 120,
+                                      bytes);
 }
 
 // A small, fast reference: the sphere scene at 16x16 with 2x2 rays per pixel.
