@@ -7,6 +7,7 @@
 #include <climits>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <string_view>
 #include <type_traits>
 
@@ -85,6 +86,36 @@ int Args::get_int(const std::string& flag, int fallback, int lo, int hi) const {
 double Args::get_number(const std::string& flag, double fallback) const {
   auto v = get(flag);
   return v ? parse_number(*v, flag) : fallback;
+}
+
+namespace {
+
+// Whether two paths name one regular file (which would keep only the last
+// output written to it); a stream such as /dev/null may take several. A
+// relative path is made absolute first: weakly_canonical leaves a path none
+// of whose folders exists as it is ("a.png" against "./a.png").
+bool same_file(const std::string& x, const std::string& y) {
+  std::error_code e1, e2;
+  const std::filesystem::path px = std::filesystem::weakly_canonical(std::filesystem::absolute(x, e1), e1),
+                              py = std::filesystem::weakly_canonical(std::filesystem::absolute(y, e2), e2);
+  if (e1 || e2 || px != py) return false;
+  return !std::filesystem::exists(px, e1) || std::filesystem::is_regular_file(px, e1);
+}
+
+}  // namespace
+
+void check_distinct_files(const std::vector<std::pair<std::string, std::string>>& outputs,
+                          const std::vector<std::pair<std::string, std::string>>& inputs) {
+  for (size_t i = 0; i < outputs.size(); ++i) {
+    for (size_t j = 0; j < i; ++j)
+      if (same_file(outputs[i].second, outputs[j].second))
+        throw Error(ErrorKind::Usage, outputs[j].first + " and " + outputs[i].first + " name the same file " +
+                                          outputs[i].second);
+    for (const auto& [what, path] : inputs)
+      if (same_file(outputs[i].second, path))
+        throw Error(ErrorKind::Usage, outputs[i].first + " " + outputs[i].second + " is " + what +
+                                          ": it would be replaced");
+  }
 }
 
 double parse_number(const std::string& s, const std::string& what) {

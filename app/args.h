@@ -34,6 +34,13 @@ class Args {
   std::set<std::string> switches_;
 };
 
+// Outputs (flag, path) that name one regular file with another output or
+// with an input (what, path): a usage error naming both, before any work
+// (the last written would be all that is left of them, or an input would
+// be replaced).
+void check_distinct_files(const std::vector<std::pair<std::string, std::string>>& outputs,
+                          const std::vector<std::pair<std::string, std::string>>& inputs);
+
 // `text` as a finite double, all of it (no leading blanks, no trailing junk);
 // otherwise a usage error naming `what`.
 double parse_number(const std::string& text, const std::string& what);

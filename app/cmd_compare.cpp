@@ -22,6 +22,11 @@ int cmd_compare(int argc, char** argv) {
   const auto json = a.get("--json"), csv = a.get("--csv");
   for (const auto& p : {json, csv})
     if (p) check_output_path(*p);
+  std::vector<std::pair<std::string, std::string>> outs, ins{{"IMAGE", image_path}, {"REFERENCE", ref_path}};
+  if (json) outs.emplace_back("--json", *json);
+  if (csv) outs.emplace_back("--csv", *csv);
+  if (auto t = a.get("--temporal")) ins.emplace_back("--temporal's image", *t);
+  check_distinct_files(outs, ins);
   Frame image = read_exr(image_path), ref = read_exr(ref_path);
   Metrics m = compare(image, ref);
   if (auto t = a.get("--temporal")) m.temporal_instability = temporal_instability(image, read_exr(*t));

@@ -32,6 +32,7 @@ int cmd_reference(int argc, char** argv) {
   std::string stem = a.positional().empty() ? "default" : std::filesystem::path(a.positional()[0]).stem().string();
   std::string out = a.get("-o").value_or("out/" + stem + "-reference.exr");
   check_output_path(out);  // before minutes of work, not after them
+  if (!a.positional().empty()) check_distinct_files({{"-o", out}}, {{"the scene file", a.positional()[0]}});
   const std::string root = a.has("--no-cache") ? std::string() : cache_dir();
 
   auto t0 = std::chrono::steady_clock::now();

@@ -42,26 +42,16 @@ static std::unique_ptr<vk::Context> open_device(const Args& a) {
 
 // --- render's outputs (docs/spec.md §7 "Outputs and caches") ----------------
 
-// Whether two output paths name one regular file (which would keep only the
-// last output written to it); a stream such as /dev/null may take several.
-static bool same_file(const std::string& x, const std::string& y) {
-  std::error_code e1, e2;
-  const std::filesystem::path px = std::filesystem::weakly_canonical(x, e1), py = std::filesystem::weakly_canonical(y, e2);
-  if (e1 || e2 || px != py) return false;
-  return !std::filesystem::exists(px, e1) || std::filesystem::is_regular_file(px, e1);
-}
-
-// The paths of -o, --exr and --stats, each checked before the render.
+// The paths of -o, --exr and --stats, each checked before the render, and
+// none of them the scene file.
 static void check_render_outputs(const Args& a, const std::string& png) {
   std::vector<std::pair<std::string, std::string>> outs{{"-o", png}};
   for (const char* flag : {"--exr", "--stats"})
     if (auto p = a.get(flag)) outs.emplace_back(flag, *p);
-  for (size_t i = 0; i < outs.size(); ++i) {
-    check_output_path(outs[i].second);
-    for (size_t j = 0; j < i; ++j)
-      if (same_file(outs[i].second, outs[j].second))
-        throw Error(ErrorKind::Usage, outs[j].first + " and " + outs[i].first + " name the same file " + outs[i].second);
-  }
+  for (const auto& [flag, path] : outs) check_output_path(path);
+  check_distinct_files(outs, a.positional().empty() ? std::vector<std::pair<std::string, std::string>>{}
+                                                     : std::vector<std::pair<std::string, std::string>>{
+                                                           {"the scene file", a.positional()[0]}});
 }
 
 // All of them staged, then renamed together: a failure (a full disk while
