@@ -5,6 +5,7 @@
 // address space, and an alarm so a hung child fails its test instead of the
 // whole suite's timeout.
 #pragma once
+#include <gtest/gtest.h>
 #include <fcntl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -13,6 +14,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -82,5 +84,25 @@ inline CliOutcome run_beamcast(const std::filesystem::path& dir, std::vector<std
   r.err = slurp(err);
   return r;
 }
+
+// A fixture with a fresh temporary folder per test (`dir_`, named after
+// `prefix`), removed after it: the CLI tests' working directory.
+class TempDirTest : public ::testing::Test {
+ protected:
+  explicit TempDirTest(const char* prefix = "beamcast-cli") : prefix_(prefix) {}
+  void SetUp() override {
+    std::string tmpl = (std::filesystem::temp_directory_path() / (prefix_ + "-XXXXXX")).string();
+    ASSERT_NE(mkdtemp(tmpl.data()), nullptr) << std::strerror(errno);
+    dir_ = tmpl;
+  }
+  void TearDown() override {
+    std::error_code ec;
+    if (!dir_.empty()) std::filesystem::remove_all(dir_, ec);
+  }
+  std::filesystem::path dir_;
+
+ private:
+  std::string prefix_;
+};
 
 }  // namespace beamcast::test

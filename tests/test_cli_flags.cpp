@@ -83,17 +83,8 @@ std::vector<Command> commands() {
   return {render, eval, reference, compare, bench, bench_suite, bench_eval, devices};
 }
 
-class CliFlags : public ::testing::Test {
+class CliFlags : public beamcast::test::TempDirTest {
  protected:
-  void SetUp() override {
-    std::string tmpl = (fs::temp_directory_path() / "beamcast-cli-flags-XXXXXX").string();
-    ASSERT_NE(mkdtemp(tmpl.data()), nullptr) << std::strerror(errno);
-    dir_ = tmpl;
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
   // `args` must fail as a usage error whose message names `flag`, and write nothing.
   void expect_blamed(std::vector<std::string> args, const std::string& flag) {
     std::string line;
@@ -105,7 +96,6 @@ class CliFlags : public ::testing::Test {
     EXPECT_NE(r.err.find(flag), std::string::npos) << "the message does not name " << flag << "\n" << r.describe();
     EXPECT_EQ(r.out.find("wrote"), std::string::npos) << r.describe();
   }
-  fs::path dir_;
 };
 
 TEST_F(CliFlags, BadValuesNameTheFlag) {

@@ -22,17 +22,8 @@ using beamcast::test::CliOutcome;
 const std::string kBase =
     "[surface]\nf = \"x^2 + y^2 + z^2 - 1\"\nbounds = [-1.2, 1.2, -1.2, 1.2, -1.2, 1.2]\n[image]\nwidth = 8\nheight = 8\n";
 
-class CliHostile : public ::testing::Test {
+class CliHostile : public beamcast::test::TempDirTest {
  protected:
-  void SetUp() override {
-    std::string tmpl = (fs::temp_directory_path() / "beamcast-cli-hostile-XXXXXX").string();
-    ASSERT_NE(mkdtemp(tmpl.data()), nullptr) << std::strerror(errno);
-    dir_ = tmpl;
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
   CliOutcome run(std::vector<std::string> args) {
     return beamcast::test::run_beamcast(dir_, std::move(args), {{"BEAMCAST_CACHE_DIR", (dir_ / "cache").string()}});
   }
@@ -45,7 +36,6 @@ class CliHostile : public ::testing::Test {
     for (const std::string& w : words) EXPECT_NE(r.err.find(w), std::string::npos) << "lacks '" << w << "'\n" << r.describe();
     EXPECT_FALSE(fs::exists(dir_ / "a.png")) << r.describe();
   }
-  fs::path dir_;
 };
 
 // Each scene is a scene error (exit 4) naming the file and the key or the

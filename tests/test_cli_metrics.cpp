@@ -30,17 +30,12 @@ bool contains(const std::string& hay, const std::string& needle) { return hay.fi
 
 using Outcome = beamcast::test::CliOutcome;
 
-class CliMetrics : public ::testing::Test {
+class CliMetrics : public beamcast::test::TempDirTest {
  protected:
+  CliMetrics() : TempDirTest("beamcast-cli-metrics") {}
   void SetUp() override {
-    std::string tmpl = (fs::temp_directory_path() / "beamcast-cli-metrics-XXXXXX").string();
-    ASSERT_NE(mkdtemp(tmpl.data()), nullptr) << std::strerror(errno);
-    dir_ = tmpl;
+    TempDirTest::SetUp();
     ASSERT_TRUE(fs::exists(beamcast::test::kBeamcastBinary)) << beamcast::test::kBeamcastBinary << " is not built";
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
   }
 
   // Runs `beamcast ARGS...` in the temporary folder; stdin is /dev/null and
@@ -57,7 +52,6 @@ class CliMetrics : public ::testing::Test {
     return n;
   }
 
-  fs::path dir_;
 };
 
 // `beamcast ARGS...` in `dir` with its address space limited to `bytes`.
