@@ -21,6 +21,9 @@ class EmitterBase {
     os_ << "  IG " << name << " = " << expr << ";\n";
     return name;
   }
+  // Definitions of the power helpers the body calls (codegen/powers.h),
+  // to go ahead of the function.
+  std::string defs;
 
  protected:
   explicit EmitterBase(std::ostringstream& os) : os_(os) {}

@@ -40,6 +40,7 @@
 
 #include "codegen/chain_rule.h"
 #include "codegen/interval_emit.h"
+#include "codegen/powers.h"
 #include "interval/interval.h"
 
 namespace beamcast::codegen {
@@ -213,8 +214,8 @@ class DeferredEmitter : public EmitterBase {
   }
   DQ powi(const DQ& a, int n) {
     if (n == 1) return a;
-    DQ q = emit((point_ ? "u_pow(" : "u_powi(") + a.var + ", " + std::to_string(n) + ")",
-                "u_mag_pow(" + a.mag + ", " + std::to_string(n) + ")", n * a.depth + n - 1,
+    DQ q = emit(pow_call(point_ ? PowKind::DeferredP : PowKind::Deferred, n, a.var, defs),
+                pow_call(PowKind::MagPow, n, a.mag, defs), n * a.depth + n - 1,
                 std::pow(a.mag_at_t, n));
     q.nonneg = n % 2 == 0 || a.nonneg;
     return q;
@@ -297,7 +298,8 @@ class DeferredEmitter : public EmitterBase {
 // Emits the deferred-rounding body for input magnitude bound T (2^log2_t);
 // false if the formula has ops deferred rounding does not take. `point`:
 // the body of bc_f_point_bound (no gradient).
-bool emit_deferred(const Expr& e, bool gradient, bool point, int log2_t, std::ostringstream& os, double* max_mag) {
+bool emit_deferred(const Expr& e, bool gradient, bool point, int log2_t, std::ostringstream& os, double* max_mag,
+                   std::string* defs) {
   DeferredEmitter em(os, std::ldexp(1.0, log2_t), point);
   if (point) os << "  float X = p.x, Y = p.y, Z = p.z;\n  float mX = u_mag_p(X), mY = u_mag_p(Y), mZ = u_mag_p(Z);\n";
   else os << "  float mX = u_mag(X), mY = u_mag(Y), mZ = u_mag(Z);\n";
@@ -316,22 +318,27 @@ bool emit_deferred(const Expr& e, bool gradient, bool point, int log2_t, std::os
   else
     os << "  return " << (point ? "" : "bc_empty ? IV_EMPTY : ") << ok << " ? " << em.out(root.v) << " : IV_ENTIRE;\n";
   *max_mag = em.max_mag;
+  *defs = em.defs;
   return true;
 }
 }  // namespace
 
-std::string deferred_body(const Expr& e, bool gradient, bool point) {
+std::string deferred_body(const Expr& e, bool gradient, bool point, std::string* defs) {
   int best = -1;
-  std::string body;
+  std::string body, best_defs;
   for (int k = 10; k <= 60; k += 2) {  // T = 2^10 .. 2^60
     std::ostringstream os;
     double m = 0.0;
-    if (!emit_deferred(e, gradient, point, k, os, &m)) return "";
+    std::string d;
+    if (!emit_deferred(e, gradient, point, k, os, &m, &d)) return "";
     if (!(m < std::ldexp(1.0, 100))) break;
     best = k;
     body = os.str();
+    best_defs = std::move(d);
   }
-  return best < 0 ? "" : body;
+  if (best < 0) return "";
+  *defs += best_defs;
+  return body;
 }
 
 }  // namespace beamcast::codegen

@@ -12,7 +12,7 @@ namespace beamcast::codegen {
 // bc_f_interval_gradient; with `point`: of bc_f_point_bound) for the largest
 // input bound T that keeps every magnitude bound below 2^100, or "" where
 // deferred rounding does not apply (the formula has other ops, or T would be
-// too small).
-std::string deferred_body(const Expr& e, bool gradient, bool point);
+// too small). The power helpers it calls are appended to `defs`.
+std::string deferred_body(const Expr& e, bool gradient, bool point, std::string* defs);
 
 }  // namespace beamcast::codegen

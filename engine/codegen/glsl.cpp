@@ -8,6 +8,7 @@
 
 #include "codegen/embedded.h"
 #include "codegen/interval_emit.h"
+#include "codegen/powers.h"
 #include "util/error.h"
 
 namespace beamcast {
@@ -71,7 +72,7 @@ namespace {
 // One node of the affine evaluator: its GLSL expression (one library call),
 // or nothing where the op has no affine rule. A product with a constant
 // scales by the constant's float middle and radius.
-std::optional<std::string> affine_node(const Expr& e, const Node& n) {
+std::optional<std::string> affine_node(const Expr& e, const Node& n, std::string& defs) {
   auto v = [](int i) { return "v" + std::to_string(i); };
   // A constant node's (middle, radius) as GLSL literals, if it is one.
   auto konst = [&](int i) -> std::optional<std::string> {
@@ -96,8 +97,7 @@ std::optional<std::string> affine_node(const Expr& e, const Node& n) {
       return "af_mul(" + v(n.a) + ", " + v(n.b) + ")";
     case Op::PowI:  // (af_powi's error bound is linear in n: small n only)
       if (n.n < 0 || n.n > 64) return std::nullopt;
-      if (n.n == 2) return "af_sq(" + v(n.a) + ")";
-      return "af_powi(" + v(n.a) + ", " + std::to_string(n.n) + ")";
+      return codegen::pow_call(codegen::PowKind::Affine, n.n, v(n.a), defs);
     case Op::Div:
     case Op::Pow:
     case Op::Sqrt:
@@ -117,11 +117,12 @@ std::optional<std::string> affine_node(const Expr& e, const Node& n) {
 std::string generate_affine_evaluator(const Expr& e) {
   if (!affine_supported(e)) throw Error(ErrorKind::Internal, "the affine evaluator does not take: " + e.formula);
   std::ostringstream os;
-  os << "// Generated from: " << e.formula << "\n" << "AF bc_f_affine(AF X, AF Y, AF Z) {\n";
+  std::string defs;
+  os << "AF bc_f_affine(AF X, AF Y, AF Z) {\n";
   for (size_t i = 0; i < e.nodes.size(); ++i)  // (a node without a rule is unreachable: affine_supported)
-    os << "  AF v" << i << " = " << affine_node(e, e.nodes[i]).value_or("AF(0.0, AF_S(0.0), IV_INF)") << ";\n";
+    os << "  AF v" << i << " = " << affine_node(e, e.nodes[i], defs).value_or("AF(0.0, AF_S(0.0), IV_INF)") << ";\n";
   os << "  return v" << e.root << ";\n}\n";
-  return os.str();
+  return "// Generated from: " + e.formula + "\n" + defs + os.str();
 }
 }  // namespace
 
@@ -133,7 +134,8 @@ bool affine_supported(const Expr& e) {
   for (size_t i = e.nodes.size(); i-- > 0;) {
     if (!live[i]) continue;
     const Node& n = e.nodes[i];
-    if (!affine_node(e, n)) return false;
+    std::string defs;  // (not needed here)
+    if (!affine_node(e, n, defs)) return false;
     if (n.a >= 0) live[n.a] = 1;
     if (n.b >= 0) live[n.b] = 1;
   }
@@ -150,8 +152,8 @@ std::string generate_evaluator(const Expr& e, Evaluator w) {
   const char* T = gradient ? "vec4" : "float";
   const char* P = gradient ? "g_" : "p_";
   std::ostringstream os;
-  os << "// Generated from: " << e.formula << "\n"
-     << T << (gradient ? " bc_f_gradient(vec3 p) {\n" : " bc_f_point(vec3 p) {\n");
+  std::string defs;
+  os << T << (gradient ? " bc_f_gradient(vec3 p) {\n" : " bc_f_point(vec3 p) {\n");
   for (size_t i = 0; i < e.nodes.size(); ++i) {
     const Node& n = e.nodes[i];
     os << "  " << T << " v" << i << " = ";
@@ -160,10 +162,11 @@ std::string generate_evaluator(const Expr& e, Evaluator w) {
       case Op::VarX:
       case Op::VarY:
       case Op::VarZ: os << leaf_value(n, gradient); break;
-      // Past 64 (and x^0) the repeated-squaring helper; the small-n loop
-      // stays as the shader compiler has always unrolled it.
+      // Past 64 (and x^0) the library's repeated squaring; else a
+      // loop-free helper (codegen/powers.h).
       case Op::PowI:
-        os << P << (n.n == 0 || n.n > 64 || n.n < -64 ? "powi_large(v" : "powi(v") << n.a << ", " << n.n << ")";
+        if (n.n == 0 || n.n > 64 || n.n < -64) os << P << "powi_large(v" << n.a << ", " << n.n << ")";
+        else os << codegen::pow_call(gradient ? codegen::PowKind::Gradient : codegen::PowKind::Point, n.n, "v" + std::to_string(n.a), defs);
         break;
       case Op::Neg:
       case Op::Sqrt:
@@ -185,7 +188,7 @@ std::string generate_evaluator(const Expr& e, Evaluator w) {
     os << ";\n";
   }
   os << "  return v" << e.root << ";\n}\n";
-  return os.str();
+  return "// Generated from: " + e.formula + "\n" + defs + os.str();
 }
 
 namespace {

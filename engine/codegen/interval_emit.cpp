@@ -39,6 +39,7 @@
 
 #include "codegen/chain_rule.h"
 #include "codegen/deferred_emit.h"
+#include "codegen/powers.h"
 #include "interval/interval.h"
 
 namespace beamcast::codegen {
@@ -143,7 +144,11 @@ class Emitter : public EmitterBase {
   Q input(int axis) const { return Q::glsl_var(axis == 0 ? "X" : axis == 1 ? "Y" : "Z"); }
   Q add(const Q& a, const Q& b, bool subtract) { return subtract ? sub(a, b) : add(a, b); }
   static bool takes_powi(int) { return true; }  // i_powi takes any integer power
-  Q powi(const Q& a, int n) { return n == 1 ? a : emit("i_powi(" + a.var + ", " + std::to_string(n) + ")"); }
+  Q powi(const Q& a, int n) {
+    if (n == 1) return a;
+    if (n > 64 || n < -64) return emit("i_powi(" + a.var + ", " + std::to_string(n) + ")");  // repeated squaring
+    return emit(pow_call(PowKind::Interval, n, a.var, defs));
+  }
   // 4. The library op.
   bool library(Op op, const G* a, const G* b, bool gradient, G& r) {
     std::string name(info(op).name);
@@ -162,14 +167,15 @@ class Emitter : public EmitterBase {
 
 std::string generate_interval_evaluator(const Expr& e, bool gradient) {
   std::ostringstream os;
-  os << "// Generated from: " << e.formula << "\n"
-     << (gradient ? "IG bc_f_interval_gradient" : "vec2 bc_f_interval") << "(vec2 X, vec2 Y, vec2 Z) {\n"
+  os << (gradient ? "IG bc_f_interval_gradient" : "vec2 bc_f_interval") << "(vec2 X, vec2 Y, vec2 Z) {\n"
      << "  bc_empty = false;\n";
   // Deferred rounding where it applies, except with exact widening
   // (BC_WIDEN_EXACT), which keeps the per-op reference.
-  const std::string deferred = deferred_body(e, gradient, false);
+  std::string defs;
+  const std::string deferred = deferred_body(e, gradient, false, &defs);
   if (!deferred.empty()) os << "#if !BC_WIDEN_EXACT\n" << deferred << "#else\n";
   Emitter em(os);
+  em.defs = defs;
   std::vector<G> v(e.nodes.size());
   walk_chain_rule<Emitter, Q, G>(e, gradient, em, v);  // the per-op emitter takes every op
   const G& root = v[e.root];
@@ -180,21 +186,21 @@ std::string generate_interval_evaluator(const Expr& e, bool gradient) {
     os << "  return bc_empty ? IV_EMPTY : " << em.glsl(root.v) << ";\n";
   if (!deferred.empty()) os << "#endif\n";
   os << "}\n";
-  return os.str();
+  return "// Generated from: " + e.formula + "\n" + em.defs + os.str();
 }
 
 std::string generate_point_bound_evaluator(const Expr& e) {
   std::ostringstream os;
-  os << "// Generated from: " << e.formula << "\n"
-     << "vec2 bc_f_point_bound(vec3 p) {\n";
+  os << "vec2 bc_f_point_bound(vec3 p) {\n";
   // The point arithmetic where deferred rounding applies (a polynomial),
   // else, and with exact widening, the interval evaluator on the point.
-  const std::string deferred = deferred_body(e, false, true);
+  std::string defs;
+  const std::string deferred = deferred_body(e, false, true, &defs);
   if (!deferred.empty()) os << "#if !BC_WIDEN_EXACT\n" << deferred << "#else\n";
   os << "  return bc_f_interval(vec2(p.x), vec2(p.y), vec2(p.z));\n";
   if (!deferred.empty()) os << "#endif\n";
   os << "}\n";
-  return os.str();
+  return "// Generated from: " + e.formula + "\n" + defs + os.str();
 }
 
 }  // namespace beamcast::codegen
