@@ -93,6 +93,31 @@ TEST(Codegen, LargeIntegerPowersInEveryEvaluator) {
   EXPECT_NO_THROW(compile_compute(src, "powers.comp"));
 }
 
+// Powers up to 64 call loop-free helpers, not the library's loops (each
+// inlined loop costs lavapipe's pipeline creation far more than its
+// products: docs/platform.md): no generated evaluator holds a loop, and a
+// helper used by two evaluators of one shader is defined once.
+TEST(Codegen, SmallPowersAreLoopFree) {
+  // (Not y^-64: its derivative is y^-65, by repeated squaring.)
+  for (const char* f : {"x^2 + y^3 - z^4 + (x*y)^7 - 1", "sqrt(x^2 + y^2) - z^-3 + abs(y)^5", "x^64 - y^-63"}) {
+    Expr e = parse(f);
+    for (Evaluator w : {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient, Evaluator::IntervalGradient,
+                        Evaluator::PointBound, Evaluator::Affine}) {
+      if (w == Evaluator::Affine && !affine_supported(e)) continue;
+      std::string body = generate_evaluator(e, w);
+      EXPECT_FALSE(has(body, "for (")) << f << "\n" << body;
+      for (const char* lib : {"i_powi(", "u_powi(", "u_pow(", "u_mag_pow(", "p_powi(", "g_powi(", "af_powi("})
+        EXPECT_FALSE(has(body, lib)) << f << ": " << lib << "\n" << body;
+    }
+    std::vector<Evaluator> all = {Evaluator::Interval, Evaluator::IntervalGradient, Evaluator::PointBound,
+                                  Evaluator::Point, Evaluator::Gradient};
+    if (affine_supported(e)) all.push_back(Evaluator::Affine);
+    ShaderOptions so;
+    so.defines = {{"BC_EVAL_MODE", "5"}, {"BC_AF_DIM", "3"}};
+    EXPECT_NO_THROW(compile_compute(assemble_shader(e, "eval/eval.comp", all, so), "powers.comp")) << f;
+  }
+}
+
 // Deferred rounding's error factor (d + 2) 2^-24 holds for depth d < 2000:
 // a deeper chain keeps the per-op rounding.
 TEST(Codegen, DeepChainsKeepPerOpRounding) {

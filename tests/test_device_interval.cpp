@@ -35,6 +35,9 @@ const Case kCases[] = {
     {"powi_even", "x^2 + y^4 + z^8", 3},
     {"powi_odd", "x^3 - y^5 + z^7", 3},
     {"powi_neg", "x^-1 + y^-2 - z^-3", 3},
+    // Each exponent up to 64 has its own loop-free helper (engine/codegen/powers.h).
+    {"powi_mid", "x^6 - y^9 + z^12 + (x - y)^11", 1.5f},
+    {"powi_64", "x^64 - y^63 + z^-64 + (y*z)^-5", 1.05f},
     // Integer powers of any size (docs/spec.md §2): past 64 by repeated squaring.
     {"powi_large", "x^65 - y^66 + z^-65", 1.2f},
     {"powi_huge", "x^1000 - y^1001 + z^-1001", 1.02f},
