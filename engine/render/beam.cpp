@@ -20,7 +20,9 @@
 // compacted passes (beam_shading.cpp). lavapipe runs every branch's code on
 // every lane, so code a pass cannot take still costs: each variant is its
 // own pipeline, built here once per formula. The casts: per enclosure
-// (CastForm) and for the last grid or the others (CastGrid).
+// (CastForm); the last grid and the others share one (CastPass::last_grid),
+// since each cast pipeline carries a whole evaluator, whose compile grows
+// with the formula (docs/platform.md).
 #include "render/beam.h"
 
 #include <algorithm>
@@ -32,6 +34,20 @@
 namespace beamcast {
 
 namespace {
+// The nodes the root reaches (the node order is an evaluation order).
+size_t live_nodes(const Expr& e) {
+  std::vector<char> live(e.nodes.size(), 0);
+  size_t n = 0;
+  if (e.root >= 0) live[e.root] = 1;
+  for (size_t i = e.nodes.size(); i-- > 0;) {
+    if (!live[i]) continue;
+    ++n;
+    if (e.nodes[i].a >= 0) live[e.nodes[i].a] = 1;
+    if (e.nodes[i].b >= 0) live[e.nodes[i].b] = 1;
+  }
+  return n;
+}
+
 constexpr VkDescriptorType kU = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, kS = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 
 // The cast, probe and shading passes share one binding table (types.h's kBeamBind*).
@@ -81,19 +97,24 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   // natural extension, on every grid; else the mean-value form on the
   // narrow beams' grids and the natural extension on the others.
   affine_ = so.affine && affine_supported(e);
-  const std::vector<CastForm> forms =
-      affine_ ? std::vector<CastForm>{CastForm::Affine} : std::vector<CastForm>{CastForm::Natural, CastForm::MeanValue};
-  for (CastForm form : forms)
-    for (CastGrid grid : {CastGrid::Inner, CastGrid::Last}) {
-      ShaderOptions cso = so;
-      cso.defines.emplace_back("BC_CAST_FORM", std::to_string(static_cast<int>(form)));
-      cso.defines.emplace_back("BC_CAST_LAST", grid == CastGrid::Last ? "1" : "0");
-      cso.defines.emplace_back("BC_CAST_REFILL", ctx.subgroup_ballot() ? "1" : "0");
-      std::vector<Evaluator> evs = {Evaluator::Interval};
-      if (form == CastForm::MeanValue) evs.insert(evs.end(), {Evaluator::IntervalGradient, Evaluator::PointBound});
-      if (form == CastForm::Affine) evs.push_back(Evaluator::Affine);
-      cast_[{form, grid}] = build("beam/cast.comp", evs, beam_bindings(), "cast", cso, sizeof(gpu::CastPass));
-    }
+  // A model past kMeanValueMaxNodes takes the natural extension alone: the
+  // interval gradient is the costliest evaluator to compile, faster than
+  // linearly in its size (docs/platform.md), and carried by three
+  // pipelines; for the min/max of CSG models its hull of the gradients
+  // tightens little.
+  mean_value_ = !affine_ && live_nodes(e) <= kMeanValueMaxNodes;
+  const std::vector<CastForm> forms = affine_        ? std::vector<CastForm>{CastForm::Affine}
+                                      : mean_value_ ? std::vector<CastForm>{CastForm::Natural, CastForm::MeanValue}
+                                                    : std::vector<CastForm>{CastForm::Natural};
+  for (CastForm form : forms) {
+    ShaderOptions cso = so;
+    cso.defines.emplace_back("BC_CAST_FORM", std::to_string(static_cast<int>(form)));
+    cso.defines.emplace_back("BC_CAST_REFILL", ctx.subgroup_ballot() ? "1" : "0");
+    std::vector<Evaluator> evs = {Evaluator::Interval};
+    if (form == CastForm::MeanValue) evs.insert(evs.end(), {Evaluator::IntervalGradient, Evaluator::PointBound});
+    if (form == CastForm::Affine) evs.push_back(Evaluator::Affine);
+    cast_[form] = build("beam/cast.comp", evs, beam_bindings(), "cast", cso, sizeof(gpu::CastPass));
+  }
   std::vector<VkDescriptorType> args_bindings(gpu::kArgsBindings, kS);
   args_kernel_ = build("beam/args.comp", {}, args_bindings, "args", so, sizeof(gpu::ArgsPass));
   // Built only where it runs: its subgroup ballots need the device's support.
@@ -110,6 +131,7 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   auto build_shade = [&](const char* pass, const char* name, bool search, uint32_t push, const char* spp) {
     ShaderOptions sso = so;
     if (spp) sso.defines.emplace_back("BC_SHADE_SPP", spp);
+    search = search && (affine_ || mean_value_);
     sso.defines.emplace_back("BC_RAY_MEAN_VALUE", search ? "1" : "0");
     std::vector<Evaluator> evs = {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient};
     const bool affine = search && affine_;
@@ -135,11 +157,11 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
 
 BeamScheduler::~BeamScheduler() = default;
 
-const vk::Kernel& BeamScheduler::cast_kernel(uint32_t side, bool last) const {
-  const CastForm form = affine_                                             ? CastForm::Affine
-                        : side <= opts_.mean_value_max_side * frame_.spp ? CastForm::MeanValue
-                                                                          : CastForm::Natural;
-  return *cast_.at({form, last ? CastGrid::Last : CastGrid::Inner});
+const vk::Kernel& BeamScheduler::cast_kernel(uint32_t side) const {
+  const CastForm form = affine_                                                          ? CastForm::Affine
+                        : mean_value_ && side <= opts_.mean_value_max_side * frame_.spp ? CastForm::MeanValue
+                                                                                       : CastForm::Natural;
+  return *cast_.at(form);
 }
 
 std::vector<uint64_t> BeamScheduler::beams_per_level(const uint32_t* counters) const {

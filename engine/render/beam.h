@@ -14,15 +14,18 @@
 
 namespace beamcast {
 
-// The casts' pipeline variants (cast.comp's BC_CAST_FORM, BC_CAST_LAST).
+// The casts' pipeline variants (cast.comp's BC_CAST_FORM; the last grid or
+// another is CastPass::last_grid, a push constant).
 // The enclosure of F over a piece: the natural extension alone, with the
 // mean-value form, or a polynomial's affine form.
 enum class CastForm { Natural = BC_CAST_FORM_NATURAL, MeanValue = BC_CAST_FORM_MEAN_VALUE, Affine = BC_CAST_FORM_AFFINE };
-// Inner grids push children; the last writes the samples.
-enum class CastGrid { Inner = 0, Last = 1 };
 // The probe's (probe.comp's BC_PROBE_HITS_QUEUE): it writes the samples it
 // settles, or, with one sample per pixel, queues their pixels for shading.
 enum class ProbeOutput { Samples = 0, HitsQueue = 1 };
+
+// Formulas of more nodes than this take the natural extension alone in
+// the casts and shading's search, not the mean-value form (beam.cpp).
+inline constexpr size_t kMeanValueMaxNodes = 400;
 
 class BeamScheduler {
  public:
@@ -78,7 +81,7 @@ class BeamScheduler {
   void record_shading(vk::Recorder& rec) const;
   // A pass turning a queue's count into indirect arguments (args.comp).
   void record_args(vk::Recorder& rec, const gpu::ArgsPass& ap) const;
-  const vk::Kernel& cast_kernel(uint32_t side, bool last) const;
+  const vk::Kernel& cast_kernel(uint32_t side) const;
   // The work map's cells: per grid, then the probe's (one per sample), then
   // shading's (two per pixel); sets work_offsets_, returns the cell count.
   uint64_t lay_out_work_map();
@@ -88,7 +91,8 @@ class BeamScheduler {
   double compile_ms_ = 0.0;
   bool from_cache_ = true;
   bool affine_ = false;  // the casts and the search use the affine form (a polynomial formula)
-  std::map<std::pair<CastForm, CastGrid>, std::unique_ptr<vk::Kernel>> cast_;
+  bool mean_value_ = false;  // else the mean-value form on narrow beams and in the search (not a large model)
+  std::map<CastForm, std::unique_ptr<vk::Kernel>> cast_;
   std::unique_ptr<vk::Kernel> args_kernel_;
   std::map<ProbeOutput, std::unique_ptr<vk::Kernel>> probe_;  // built where the device has subgroup ballots
   // Shading's passes (shaders/beam/shade_*.comp); the hits pass per samples

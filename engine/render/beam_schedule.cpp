@@ -199,7 +199,8 @@ void BeamScheduler::record_grid(vk::Recorder& rec, uint32_t l) const {
     args_at = ap.entry * sizeof(glm::uvec4);
   }
   const std::string label = "cast " + std::to_string(side) + unit;
-  const vk::Kernel& k = cast_kernel(side, last);
+  cp.last_grid = last ? 1u : 0u;
+  const vk::Kernel& k = cast_kernel(side);
   if (l == 0) {
     // Persistent invocations (BeamOptions::cast_groups), at most
     // kPersistentItems beams per lane.

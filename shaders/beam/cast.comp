@@ -426,16 +426,17 @@ bool search_step(inout Beam b) {
 // children pushed together into the next grid's queue.
 void finish_beam(Beam b) {
   if (pc.work_map == 1u) work[pc.work_offset + b.cell.y * pc.work_row + b.cell.x] = g_interval_evals + g_mean_value_evals - b.evals0;
-#if BC_CAST_LAST
-  // One sample per pixel: the beam's entry in shading's march queue, at its
-  // own index, so the march and search passes meet the pixels in this
-  // grid's (spatially coherent) order, not in the order the beams finished
-  // (with refills, see main); ~0u for a background beam (the march pass
-  // skips it).
-  uint pixel = b.cell.y * pc.grid_size.x + b.cell.x;
-  if (pc.march_queue != 0u) queue[pc.march_queue + b.index] = uvec2(b.piece.x < 0.0 ? ~0u : pixel, 0u);
-  if (b.piece.x >= 0.0) samples[pixel] = b.piece;
-#else
+  if (pc.last_grid == 1u) {
+    // One sample per pixel: the beam's entry in shading's march queue, at its
+    // own index, so the march and search passes meet the pixels in this
+    // grid's (spatially coherent) order, not in the order the beams finished
+    // (with refills, see main); ~0u for a background beam (the march pass
+    // skips it).
+    uint pixel = b.cell.y * pc.grid_size.x + b.cell.x;
+    if (pc.march_queue != 0u) queue[pc.march_queue + b.index] = uvec2(b.piece.x < 0.0 ? ~0u : pixel, 0u);
+    if (b.piece.x >= 0.0) samples[pixel] = b.piece;
+    return;
+  }
   if (b.piece.x < 0.0) return;  // background
   // Push the children that lie in the image, together, in row order:
   // (x, y), then (x + 1, y) and (x, y + 1) where they lie in it, then
@@ -454,7 +455,6 @@ void finish_beam(Beam b) {
   if (ex && at + 1u < end) queue[at + 1u] = uvec2((k0.x + 1u) | (k0.y << 16), start);
   if (ey && at2 < end) queue[at2] = uvec2(k0.x | ((k0.y + 1u) << 16), start);
   if (ex && ey && at + 3u < end) queue[at + 3u] = uvec2((k0.x + 1u) | ((k0.y + 1u) << 16), start);
-#endif
 }
 
 // Persistent invocations: the grid may be dispatched with fewer invocations

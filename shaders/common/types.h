@@ -171,7 +171,11 @@ struct CastPass {
   // Last grid, one sample per pixel: shading's march queue, one entry per
   // beam at the beam's index (0: none; shading's pixel pass queues instead).
   uint march_queue;
-  uint pad0;  // a multiple of 8 bytes, as std430 rounds the struct
+  // 1: the last grid (one-sample beams), whose pieces go to shading; else
+  // its beams' children go to the next grid. (A push constant, not a
+  // pipeline per grid kind: each cast pipeline carries a whole evaluator,
+  // and finish_beam's two sides cost little next to the search.)
+  uint last_grid;
 };
 
 // The centre-ray probe of a grid (shaders/beam/probe.comp).
