@@ -72,11 +72,12 @@ add_custom_command(
 
 # --- the engine library -------------------------------------------------------
 file(GLOB_RECURSE BC_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/engine/*.cpp)
+list(FILTER BC_ENGINE_SOURCES EXCLUDE REGEX "/engine/image/image_oiio\\.cpp$")
 add_library(beamcast_engine STATIC ${BC_ENGINE_SOURCES} ${BC_EMBED_CPP})
 target_include_directories(beamcast_engine PUBLIC ${CMAKE_SOURCE_DIR}/engine ${CMAKE_SOURCE_DIR})
 target_link_libraries(beamcast_engine PUBLIC
-  Vulkan::Vulkan glm::glm bc_oiio tomlplusplus::tomlplusplus
-  glslang::glslang glslang::SPIRV glslang::glslang-default-resource-limits Threads::Threads)
+  Vulkan::Vulkan glm::glm tomlplusplus::tomlplusplus
+  glslang::glslang glslang::SPIRV glslang::glslang-default-resource-limits Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(beamcast_engine PUBLIC GLM_FORCE_RADIANS)
 # The CPU reference switches the rounding mode (fesetround): the compiler must
 # not constant-fold or reorder floating point across those switches.
@@ -85,10 +86,23 @@ set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/interval/interval.cpp ${C
 
 bc_no_vptr_check(${CMAKE_SOURCE_DIR}/engine/codegen/compiler.cpp)
 
+# Image I/O through OpenImageIO, a module the engine loads (dlopen) on the
+# first image read or write: Debian's OpenImageIO maps about 260 libraries
+# (OpenCV, FFmpeg, GDAL, ...), whose loading would otherwise be paid by every
+# process before main. Found beside the executable, else in this build folder.
+add_library(beamcast_image_oiio MODULE ${CMAKE_SOURCE_DIR}/engine/image/image_oiio.cpp)
+set_target_properties(beamcast_image_oiio PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_include_directories(beamcast_image_oiio PRIVATE ${CMAKE_SOURCE_DIR}/engine)
+target_link_libraries(beamcast_image_oiio PRIVATE bc_oiio)
+set_property(SOURCE ${CMAKE_SOURCE_DIR}/engine/image/image_io.cpp APPEND PROPERTY
+             COMPILE_DEFINITIONS BC_IMAGE_MODULE_DIR="${CMAKE_BINARY_DIR}")
+
 # --- the command line -----------------------------------------------------------
 file(GLOB BC_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/app/*.cpp)
 add_executable(beamcast ${BC_APP_SOURCES})
 target_link_libraries(beamcast PRIVATE beamcast_engine)
+add_dependencies(beamcast beamcast_image_oiio)
 
 # --- the viewer ------------------------------------------------------------------
 # beamcast-view: GLFW window, Vulkan swapchain, Dear ImGui panel. Debian's
@@ -107,7 +121,9 @@ if(BEAMCAST_VIEWER)
     viewer/main.cpp viewer/viewer.cpp viewer/viewer_bench.cpp viewer/panel.cpp viewer/presenter.cpp
     viewer/window.cpp)
   target_include_directories(beamcast-view PRIVATE ${IMGUI_INCLUDEDIR}/backends)
-  target_link_libraries(beamcast-view PRIVATE beamcast_viewer_core glfw PkgConfig::IMGUI)
+  # (Its screenshot writes through OpenImageIO directly.)
+  target_link_libraries(beamcast-view PRIVATE beamcast_viewer_core glfw PkgConfig::IMGUI bc_oiio)
+  add_dependencies(beamcast-view beamcast_image_oiio)
 endif()
 
 # --- tests ----------------------------------------------------------------------
@@ -121,7 +137,9 @@ if(BEAMCAST_TESTS)
   # parse command lines with app/args.cpp.
   add_executable(beamcast_tests ${BC_TEST_SOURCES} ${CMAKE_SOURCE_DIR}/fuzz/fuzz_targets.cpp
                  ${CMAKE_SOURCE_DIR}/app/args.cpp)
-  target_link_libraries(beamcast_tests PRIVATE beamcast_engine GTest::gtest GTest::gtest_main)
+  # The tests read images back through OpenImageIO directly, to check what the module wrote.
+  target_link_libraries(beamcast_tests PRIVATE beamcast_engine bc_oiio GTest::gtest GTest::gtest_main)
+  add_dependencies(beamcast_tests beamcast_image_oiio beamcast)
   target_compile_definitions(beamcast_tests PRIVATE
     BC_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BC_BINARY_DIR="${CMAKE_BINARY_DIR}")
   # Validation layers on for every device test; a message fails the test.
@@ -133,7 +151,7 @@ if(BEAMCAST_TESTS)
   if(BEAMCAST_VIEWER)
     file(GLOB BC_VIEWER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/viewer/*.cpp)
     add_executable(beamcast_viewer_tests ${BC_VIEWER_TEST_SOURCES})
-    target_link_libraries(beamcast_viewer_tests PRIVATE beamcast_viewer_core GTest::gtest GTest::gtest_main)
+    target_link_libraries(beamcast_viewer_tests PRIVATE beamcast_viewer_core bc_oiio GTest::gtest GTest::gtest_main)
     target_compile_definitions(beamcast_viewer_tests PRIVATE
       BC_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BC_BINARY_DIR="${CMAKE_BINARY_DIR}")
     add_dependencies(beamcast_viewer_tests beamcast-view beamcast)

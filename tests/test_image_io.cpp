@@ -236,3 +236,14 @@ TEST(ImageIo, MismatchedFrameIsRejected) {
 }
 
 }  // namespace
+
+namespace {
+// Images go through the OpenImageIO module (image_codec.h), loaded by the
+// first write: after one, the module is in the process.
+TEST(ImageIo, WritesGoThroughTheLoadedModule) {
+  const std::string png = (out_dir() / "module.png").string();
+  write_color_image(test_frame(3, 2), png);
+  EXPECT_TRUE(image_io_loaded());
+  EXPECT_TRUE(fs::exists(png));
+}
+}  // namespace

@@ -18,6 +18,13 @@ struct Frame {
   std::vector<float> normal;  // 3 per pixel: unit world normal, 0 on a miss
 };
 
+// The encoding is OpenImageIO's, loaded (a shared module beside the
+// executable) on the first read or write below; a module that cannot be
+// loaded is an Error(ErrorKind::Io) naming the path and the module.
+// image_io_loaded: whether the module is in the process (for tests of the
+// lazy load).
+bool image_io_loaded();
+
 // Linear → sRGB transfer (IEC 61966-2-1), for the 8-bit image.
 float linear_to_srgb(float v);
 
