@@ -20,4 +20,20 @@ PassKernel build_pass_kernel(const vk::Context& ctx, const Expr& e, const std::s
                              const std::vector<Evaluator>& evaluators, const ShaderOptions& so,
                              std::vector<VkDescriptorType> bindings, const std::string& name, uint32_t push_bytes = 0);
 
+// One pass of a batch: build_pass_kernel's arguments.
+struct PassKernelSpec {
+  std::string pass;
+  std::vector<Evaluator> evaluators;
+  ShaderOptions options;
+  std::vector<VkDescriptorType> bindings;
+  std::string name;
+  uint32_t push_bytes = 0;
+};
+
+// Builds every spec's kernel, each on one of the available cores (the
+// assembly, the SPIR-V compile or cache read, the pipeline creation: the
+// driver compiles each pipeline on the calling thread), in `specs`' order.
+std::vector<PassKernel> build_pass_kernels(const vk::Context& ctx, const Expr& e,
+                                           const std::vector<PassKernelSpec>& specs);
+
 }  // namespace beamcast

@@ -25,6 +25,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <thread>
 
 #include "pass/pass_kernel.h"
@@ -71,11 +72,16 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   // finish run at every refill). Without subgroup ballots, no refills.
   refill_lanes_ = ctx.subgroup_ballot() ? ctx.subgroup_size() * 5 / 8 : 0;
   auto t0 = std::chrono::steady_clock::now();
+  // Each variant is only described here, with the frames that use it (spp:
+  // samples per pixel side, 0 for every frame); require() builds them.
+  expr_ = e;
   auto build = [&](const char* pass, std::vector<Evaluator> evs, std::vector<VkDescriptorType> bindings,
-                   const char* name, const ShaderOptions& opts, uint32_t push) {
-    PassKernel k = build_pass_kernel(ctx, e, pass, evs, opts, std::move(bindings), name, push);
-    from_cache_ = from_cache_ && k.spirv_from_cache;
-    return std::move(k.kernel);
+                   const char* name, const ShaderOptions& opts, uint32_t push, uint32_t spp,
+                   std::function<void(std::unique_ptr<vk::Kernel>)> install) {
+    pending_.push_back({{pass, std::move(evs), opts, std::move(bindings), name, push}, spp, std::move(install)});
+  };
+  auto into = [](std::unique_ptr<vk::Kernel>& slot) {
+    return [&slot](std::unique_ptr<vk::Kernel> k) { slot = std::move(k); };
   };
   // The casts' enclosure: a polynomial's affine form, intersected with the
   // natural extension, on every grid; else the mean-value form on the
@@ -92,22 +98,25 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
       std::vector<Evaluator> evs = {Evaluator::Interval};
       if (form == CastForm::MeanValue) evs.insert(evs.end(), {Evaluator::IntervalGradient, Evaluator::PointBound});
       if (form == CastForm::Affine) evs.push_back(Evaluator::Affine);
-      cast_[{form, grid}] = build("beam/cast.comp", evs, beam_bindings(), "cast", cso, sizeof(gpu::CastPass));
+      build("beam/cast.comp", evs, beam_bindings(), "cast", cso, sizeof(gpu::CastPass), 0,
+            [this, form, grid](std::unique_ptr<vk::Kernel> k) { cast_[{form, grid}] = std::move(k); });
     }
   std::vector<VkDescriptorType> args_bindings(gpu::kArgsBindings, kS);
-  args_kernel_ = build("beam/args.comp", {}, args_bindings, "args", so, sizeof(gpu::ArgsPass));
+  build("beam/args.comp", {}, args_bindings, "args", so, sizeof(gpu::ArgsPass), 0, into(args_kernel_));
   // Built only where it runs: its subgroup ballots need the device's support.
   if (probe_limit_ > 0)
     for (ProbeOutput out : {ProbeOutput::Samples, ProbeOutput::HitsQueue}) {
       ShaderOptions pso = so;
       pso.defines.emplace_back("BC_PROBE_HITS_QUEUE", out == ProbeOutput::HitsQueue ? "1" : "0");
-      probe_[out] = build("beam/probe.comp", {Evaluator::Point, Evaluator::Gradient}, beam_bindings(), "probe", pso,
-                          sizeof(gpu::ProbePass));
+      build("beam/probe.comp", {Evaluator::Point, Evaluator::Gradient}, beam_bindings(), "probe", pso,
+            sizeof(gpu::ProbePass), out == ProbeOutput::HitsQueue ? 1 : 2,
+            [this, out](std::unique_ptr<vk::Kernel> k) { probe_[out] = std::move(k); });
     }
   // Shading (shaders/beam/shade_*.comp). The searches' enclosure along the
   // ray (shaders/common/ray_search.glsl): a polynomial's affine form in the
   // ray's depth, else the natural extension confirmed by the mean-value form.
-  auto build_shade = [&](const char* pass, const char* name, bool search, uint32_t push, const char* spp) {
+  auto build_shade = [&](const char* pass, const char* name, bool search, uint32_t push, const char* spp,
+                         uint32_t frames, std::function<void(std::unique_ptr<vk::Kernel>)> install) {
     ShaderOptions sso = so;
     if (spp) sso.defines.emplace_back("BC_SHADE_SPP", spp);
     sso.defines.emplace_back("BC_RAY_MEAN_VALUE", search ? "1" : "0");
@@ -117,16 +126,21 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
     else if (search) evs.insert(evs.end(), {Evaluator::IntervalGradient, Evaluator::PointBound});
     sso.defines.emplace_back("BC_RAY_AFFINE", affine ? "1" : "0");
     sso.defines.emplace_back("BC_AF_DIM", "1");
-    return build(pass, evs, beam_bindings(), name, sso, push);
+    build(pass, evs, beam_bindings(), name, sso, push, frames, std::move(install));
   };
-  shade_pixels_ = build_shade("beam/shade_pixels.comp", "shade", false, sizeof(gpu::ShadePixelsPass), nullptr);
-  shade_hits_[1] = build_shade("beam/shade_hits.comp", "shade hits", false, sizeof(gpu::ShadeHitsPass), "1");
-  shade_hits_[2] = build_shade("beam/shade_hits.comp", "shade hits", false, sizeof(gpu::ShadeHitsPass), "2");
-  shade_march_ = build_shade("beam/shade_march.comp", "shade march", false, sizeof(gpu::ShadeMarchPass), nullptr);
-  shade_search_ = build_shade("beam/shade_search.comp", "shade search", true, sizeof(gpu::ShadeSearchPass), nullptr);
-  if (ctx.subgroup_ballot())  // its refills need subgroup ballots
-    shade_search_refill_ =
-        build_shade("beam/shade_search_refill.comp", "shade search", true, sizeof(gpu::ShadeSearchPass), nullptr);
+  auto hits = [this](uint32_t spp) {
+    return [this, spp](std::unique_ptr<vk::Kernel> k) { shade_hits_[spp] = std::move(k); };
+  };
+  build_shade("beam/shade_pixels.comp", "shade", false, sizeof(gpu::ShadePixelsPass), nullptr, 2, into(shade_pixels_));
+  build_shade("beam/shade_hits.comp", "shade hits", false, sizeof(gpu::ShadeHitsPass), "1", 1, hits(1));
+  build_shade("beam/shade_hits.comp", "shade hits", false, sizeof(gpu::ShadeHitsPass), "2", 2, hits(2));
+  build_shade("beam/shade_march.comp", "shade march", false, sizeof(gpu::ShadeMarchPass), nullptr, 0,
+              into(shade_march_));
+  build_shade("beam/shade_search.comp", "shade search", true, sizeof(gpu::ShadeSearchPass), nullptr, 0,
+              into(shade_search_));
+  if (ctx.subgroup_ballot())  // its refills need subgroup ballots; only one sample per pixel refills
+    build_shade("beam/shade_search_refill.comp", "shade search", true, sizeof(gpu::ShadeSearchPass), nullptr, 1,
+                into(shade_search_refill_));
   // Per grid, then per probed grid's cast queue.
   args_ = std::make_unique<vk::Buffer>(ctx, 2 * gpu::kMaxBeamLevels * sizeof(glm::uvec4),
                                        VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT);
@@ -134,6 +148,28 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
 }
 
 BeamScheduler::~BeamScheduler() = default;
+
+void BeamScheduler::require(uint32_t spp) {
+  std::vector<Pending> now;
+  for (auto it = pending_.begin(); it != pending_.end();)
+    if (it->spp == 0 || it->spp == spp) {
+      now.push_back(std::move(*it));
+      it = pending_.erase(it);
+    } else {
+      ++it;
+    }
+  if (now.empty()) return;
+  auto t0 = std::chrono::steady_clock::now();
+  std::vector<PassKernelSpec> specs;
+  for (const Pending& p : now) specs.push_back(p.spec);
+  std::vector<PassKernel> built = build_pass_kernels(ctx_, expr_, specs);
+  for (size_t i = 0; i < now.size(); ++i) {
+    from_cache_ = from_cache_ && built[i].spirv_from_cache;
+    now[i].install(std::move(built[i].kernel));
+  }
+  bound_params_ = nullptr;  // the new kernels have no buffers bound yet
+  compile_ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
 
 const vk::Kernel& BeamScheduler::cast_kernel(uint32_t side, bool last) const {
   const CastForm form = affine_                                             ? CastForm::Affine

@@ -3,11 +3,13 @@
 // buffers and the grids of one frame), beam_shading.cpp (shading's passes),
 // beam_work_map.cpp (the per-beam work map).
 #pragma once
+#include <functional>
 #include <map>
 #include <memory>
 #include <vector>
 
 #include "codegen/glsl.h"
+#include "pass/pass_kernel.h"
 #include "render/beam_options.h"
 #include "pass/gpu_types.h"
 #include "vk/compute.h"
@@ -53,6 +55,11 @@ class BeamScheduler {
   // shading wrote with the pixel, 0 where it wrote none (a miss: the pixel
   // buffer holds whatever it held there).
   const float* covered() const;
+  // Builds, in parallel, the pipelines that frames of `spp` samples per pixel
+  // side use and that are not built yet (record() calls it too).
+  void require(uint32_t spp);
+  // The time spent building pipelines so far (the description at
+  // construction and every require() that built some).
   double compile_ms() const { return compile_ms_; }
   bool from_cache() const { return from_cache_; }
   const BeamOptions& options() const { return opts_; }
@@ -83,7 +90,17 @@ class BeamScheduler {
   // shading's (two per pixel); sets work_offsets_, returns the cell count.
   uint64_t lay_out_work_map();
 
+  // A pipeline variant described but not built yet: its pass, the frames
+  // that use it (samples per pixel side; 0: all) and where it goes.
+  struct Pending {
+    PassKernelSpec spec;
+    uint32_t spp = 0;
+    std::function<void(std::unique_ptr<vk::Kernel>)> install;
+  };
+
   const vk::Context& ctx_;
+  Expr expr_;
+  std::vector<Pending> pending_;
   BeamOptions opts_;
   double compile_ms_ = 0.0;
   bool from_cache_ = true;

@@ -113,6 +113,7 @@ void BeamScheduler::record(vk::Recorder& rec, const vk::Buffer& params, const vk
   if (f.levels >= gpu::kHitsSlot) throw Error(ErrorKind::Usage, "beam tile too large");
   f.tiles_x = (f.ws + f.tile - 1) / f.tile;
   f.tiles = f.tiles_x * ((f.hs + f.tile - 1) / f.tile);
+  require(spp);
   prepare(f, work_map);
   bind(params, pixels, counters);
 

@@ -87,6 +87,8 @@ Renderer::Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptio
     }
     case Method::Beam:
       beam_ = std::make_unique<BeamScheduler>(ctx, expr_, so, opts.beam);
+      // The pipelines this scene's frames use; another sample count builds its own when first rendered.
+      beam_->require(scene.image.beams_per_pixel == 4 ? 2u : 1u);
       from_cache_ = beam_->from_cache();
       break;
   }
@@ -97,6 +99,15 @@ Renderer::Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptio
   counters_ = std::make_unique<vk::Buffer>(ctx, gpu::kCounterCount * sizeof(uint32_t),
                                            VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   compile_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  // lavapipe finishes each pipeline's code when a dispatch first runs it
+  // (and its first buffer fill), so the first frame would pay that: a frame
+  // of one pixel of this scene runs every pass its frames run (the grids
+  // depend on the tile, not the image), and its time is the warm-up's.
+  auto w0 = std::chrono::steady_clock::now();
+  Scene pixel = scene;
+  pixel.image.width = pixel.image.height = 1;
+  render(pixel);
+  warmup_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
 }
 
 Renderer::~Renderer() = default;
@@ -174,8 +185,13 @@ RenderResult Renderer::render(const Scene& scene) {
   vk::Recorder rec(ctx_);
   rec.fill(*counters_, 0, "clear counters");
   if (ray_) rec.dispatch(*ray_, {static_cast<uint32_t>(W), static_cast<uint32_t>(H), 1});
-  else beam_->record(rec, *params_, *pixels_, *counters_, static_cast<uint32_t>(W), static_cast<uint32_t>(H), side,
-                      opts_.work_map);
+  else {
+    const double built = beam_->compile_ms();  // a new sample count builds its pipelines now
+    beam_->record(rec, *params_, *pixels_, *counters_, static_cast<uint32_t>(W), static_cast<uint32_t>(H), side,
+                  opts_.work_map);
+    compile_ms_ += beam_->compile_ms() - built;
+    from_cache_ = beam_->from_cache();
+  }
   RenderResult r;
   r.stats.passes = rec.submit_and_wait();
   r.stats.device_ms = rec.total_device_ms();
@@ -222,6 +238,7 @@ RenderResult Renderer::render(const Scene& scene) {
   s.undecided = s.undecided_beams + c[gpu::kCounterUndecidedSearch];
   s.singular = c[gpu::kCounterSingular];
   s.compile_ms = compile_ms_;
+  s.warmup_ms = warmup_ms_;
   s.spirv_from_cache = from_cache_;
   s.overflows = c[gpu::kCounterOverflow];
   // Every queue holds all the cells of its grid (BeamScheduler), so an entry
@@ -260,6 +277,7 @@ std::string to_json(const RenderStats& s) {
      << ",\n  \"driver\": " << json_str(s.driver) << ",\n  \"width\": " << s.width << ",\n  \"height\": " << s.height
      << ",\n  \"beams_per_pixel\": " << s.beams_per_pixel << ",\n  \"device_ms\": " << s.device_ms
      << ",\n  \"wall_ms\": " << s.wall_ms << ",\n  \"compile_ms\": " << s.compile_ms
+     << ",\n  \"warmup_ms\": " << s.warmup_ms
      << ",\n  \"spirv_from_cache\": " << (s.spirv_from_cache ? "true" : "false")
      << ",\n  \"interval_evals\": " << s.interval_evals << ",\n  \"mean_value_evals\": " << s.mean_value_evals
      << ",\n  \"point_evals\": " << s.point_evals

@@ -44,7 +44,11 @@ void validate(const RenderOptions& o);
 struct RenderStats {
   std::string method, device, driver;
   int width = 0, height = 0, beams_per_pixel = 1;
-  double device_ms = 0.0, wall_ms = 0.0, compile_ms = 0.0;
+  // compile_ms: building the pipelines, at construction and for a frame
+  // whose sample count needed more; warmup_ms: the one-pixel frame at
+  // construction that runs each pipeline once (the driver's lazy work),
+  // so that the frames' device time is the method's.
+  double device_ms = 0.0, wall_ms = 0.0, compile_ms = 0.0, warmup_ms = 0.0;
   bool spirv_from_cache = false;
   // undecided: searches that ran out of budget, beams and centre rays; of them
   // undecided_beams the beam caster's beams (the rest its shading's searches).
@@ -93,7 +97,7 @@ class Renderer {
   RenderOptions opts_;
   Expr expr_;
   std::array<double, 6> bounds_;
-  double compile_ms_ = 0.0;
+  double compile_ms_ = 0.0, warmup_ms_ = 0.0;
   bool from_cache_ = false;
   std::unique_ptr<vk::Kernel> ray_;        // --method ray or sample: one per-pixel pass
   std::unique_ptr<BeamScheduler> beam_;    // --method beam

@@ -1,6 +1,12 @@
 #include "vk/compute.h"
 
+#include <sched.h>
+
+#include <algorithm>
+#include <atomic>
 #include <cstring>
+#include <exception>
+#include <thread>
 
 namespace beamcast::vk {
 
@@ -130,6 +136,49 @@ void Kernel::bind(const std::vector<const Buffer*>& buffers) {
     writes[i].pBufferInfo = &infos[i];
   }
   vkUpdateDescriptorSets(device_, static_cast<uint32_t>(writes.size()), writes.data(), 0, nullptr);
+}
+
+// --- batches of kernels ---------------------------------------------------------
+
+namespace {
+// The cores this process may run on (taskset, a container's CPU set), which
+// std::thread::hardware_concurrency does not see.
+unsigned usable_cores() {
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+}  // namespace
+
+void run_parallel(size_t n, const std::function<void(size_t)>& body, unsigned threads) {
+  if (threads == 0) threads = usable_cores();
+  const size_t workers = std::min<size_t>(threads, n);
+  std::vector<std::exception_ptr> errors(n);
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    for (size_t i; (i = next++) < n;) {
+      try {
+        body(i);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (size_t t = 1; t < workers; ++t) pool.emplace_back(work);
+  work();  // this thread is one of the workers
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+std::vector<std::unique_ptr<Kernel>> create_kernels(const Context& ctx, const std::vector<KernelSpec>& specs) {
+  std::vector<std::unique_ptr<Kernel>> out(specs.size());
+  run_parallel(specs.size(), [&](size_t i) {
+    const KernelSpec& s = specs[i];
+    out[i] = std::make_unique<Kernel>(ctx, s.spirv, s.bindings, s.name, s.push_bytes);
+  });
+  return out;
 }
 
 // --- Recorder -----------------------------------------------------------------
