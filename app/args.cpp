@@ -7,6 +7,8 @@
 #include <climits>
 #include <cmath>
 #include <cstdlib>
+#include <algorithm>
+#include <filesystem>
 #include <string_view>
 #include <type_traits>
 
@@ -172,7 +174,8 @@ void apply_knob_flags(const Args& a, RenderSettings& rs) {
 
 std::set<std::string> render_flags() {
   std::set<std::string> flags{"-o",       "--exr",  "--stats", "--width", "--height", "--bpp",
-                              "--method", "--expr", "--widen", "--form",  "--device"};
+                              "--method", "--expr", "--widen", "--form",  "--device",
+                              "--out-dir", "--exr-dir", "--stats-dir"};
   for (const KnobInfo& k : kKnobs)
     if (!k.flag.empty()) flags.insert(std::string(k.flag));
   return flags;
@@ -191,12 +194,23 @@ RenderCommandLine parse_render_command_line(int argc, char** argv, const SceneLo
     c.help = RenderCommandLine::Help::KnobsMarkdown;
     return c;
   }
-  c.scene = scene_from_args(a, "render", load);
-  // Flags override the scene's [render] keys, each checked as it is read.
-  RenderSettings& rs = c.scene.render;
-  if (auto m = a.get("--method")) rs.method = method_by_name(*m);
-  apply_knob_flags(a, rs);
-  validate_scene(c.scene);
+  // Several scenes, or a folder: a batch. Its scenes are read in turn by
+  // the command; a flag that names one output file cannot serve them all.
+  const std::vector<std::string>& pos = a.positional();
+  std::error_code ec;
+  if (pos.size() > 1 || (pos.size() == 1 && std::filesystem::is_directory(pos[0], ec))) {
+    for (const char* flag : {"-o", "--exr", "--stats"})
+      if (a.get(flag))
+        throw Error(ErrorKind::Usage, std::string(flag) + " names one file, but a batch renders several scenes: "
+                                      "use --out-dir, --exr-dir and --stats-dir");
+    c.batch = expand_scene_inputs(pos);
+  } else {
+    c.scene = render_scene(a, load);
+  }
+  if (a.get("-o") && a.get("--out-dir")) throw Error(ErrorKind::Usage, "-o and --out-dir both name the image's place");
+  if (a.get("--exr") && a.get("--exr-dir")) throw Error(ErrorKind::Usage, "--exr and --exr-dir both name the EXR's place");
+  if (a.get("--stats") && a.get("--stats-dir"))
+    throw Error(ErrorKind::Usage, "--stats and --stats-dir both name the statistics' place");
   const std::string widen = a.get("--widen").value_or("fast");
   if (widen != "fast" && widen != "exact")
     throw Error(ErrorKind::Usage, "--widen expects fast or exact, got '" + widen + "'");
@@ -206,6 +220,46 @@ RenderCommandLine parse_render_command_line(int argc, char** argv, const SceneLo
     throw Error(ErrorKind::Usage, "--form expects affine or mean-value, got '" + form + "'");
   c.affine = form == "affine";
   return c;
+}
+
+Scene render_scene(const Args& a, const SceneLoader& load) {
+  Scene scene = scene_from_args(a, "render", load);
+  // Flags override the scene's [render] keys, each checked as it is read.
+  RenderSettings& rs = scene.render;
+  if (auto m = a.get("--method")) rs.method = method_by_name(*m);
+  apply_knob_flags(a, rs);
+  validate_scene(scene);
+  return scene;
+}
+
+std::string scene_output_name(const std::string& scene_file) {
+  return std::filesystem::path(scene_file).stem().string();
+}
+
+std::vector<std::string> expand_scene_inputs(const std::vector<std::string>& inputs) {
+  std::vector<std::string> files;
+  for (const std::string& in : inputs) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(in, ec)) {
+      files.push_back(in);  // a missing file fails as that scene's error, in its turn
+      continue;
+    }
+    std::vector<std::string> found;
+    for (const auto& entry : std::filesystem::directory_iterator(in, ec))
+      if (entry.path().extension() == ".toml" && !entry.is_directory(ec)) found.push_back(entry.path().string());
+    if (ec) throw Error(ErrorKind::Usage, "cannot list the folder " + in + ": " + ec.message());
+    if (found.empty()) throw Error(ErrorKind::Usage, "the folder " + in + " holds no scene (*.toml)");
+    std::sort(found.begin(), found.end());
+    files.insert(files.end(), found.begin(), found.end());
+  }
+  std::map<std::string, std::string> by_name;
+  for (const std::string& f : files) {
+    auto [it, fresh] = by_name.emplace(scene_output_name(f), f);
+    if (!fresh)
+      throw Error(ErrorKind::Usage, "the scenes " + it->second + " and " + f + " share the name '" + it->first +
+                                        "', so their outputs would clash; render them in separate batches");
+  }
+  return files;
 }
 
 EvalCommandLine parse_eval_command_line(int argc, char** argv) {

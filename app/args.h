@@ -22,6 +22,12 @@ class Args {
   Args(int argc, char** argv, int first, const std::set<std::string>& flags, const std::set<std::string>& switches);
   const std::vector<std::string>& positional() const { return positional_; }
   std::optional<std::string> get(const std::string& flag) const;
+  // The same flags with other positional arguments (one scene of a batch).
+  Args with_positional(std::vector<std::string> positional) const {
+    Args a = *this;
+    a.positional_ = std::move(positional);
+    return a;
+  }
   bool has(const std::string& sw) const { return switches_.count(sw) > 0; }
   // The flag's value as an int from lo to hi, or `fallback` when the flag is absent.
   int get_int(const std::string& flag, int fallback, int lo = -2147483647, int hi = 2147483647) const;
@@ -49,15 +55,28 @@ using SceneLoader = std::function<Scene(const std::string& path)>;
 Scene scene_from_args(const Args& a, const char* command, const SceneLoader& load = load_scene);
 
 // `beamcast render ...`: the flags, the scene with every flag applied and
-// checked (validate_scene), and the evaluator's choices.
+// checked (validate_scene), and the evaluator's choices. Several scenes, or a
+// folder, make a batch (docs/spec.md §2 "Command line"): then `scene` is
+// unset and `batch` lists the scene files in order, each read with
+// render_scene when its turn comes (a bad scene fails alone).
 struct RenderCommandLine {
   Args args;
   enum class Help { None, Usage, KnobsMarkdown } help = Help::None;
-  Scene scene;  // unset when help is asked for
+  Scene scene;  // unset when help is asked for, or for a batch
   bool widen_exact = false;
   bool affine = true;
+  std::vector<std::string> batch;  // a batch's scene files; empty for one scene
 };
 RenderCommandLine parse_render_command_line(int argc, char** argv, const SceneLoader& load = load_scene);
+// One scene of `render`: the positional scene file of `a` (or the default)
+// with render's flags applied and checked.
+Scene render_scene(const Args& a, const SceneLoader& load = load_scene);
+// A batch's scene files: each argument a scene file or a folder (its *.toml
+// files, not its subfolders, in name order). Usage errors: an empty folder,
+// or two scenes of one name (their outputs would clash).
+std::vector<std::string> expand_scene_inputs(const std::vector<std::string>& inputs);
+// A scene file's output name: its file name without the extension.
+std::string scene_output_name(const std::string& scene_file);
 
 // `beamcast eval --expr F --box ...`: the box's bounds rounded outward to
 // the evaluator's precision (docs/spec.md §2 "Command line"): to doubles with

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string_view>
@@ -42,11 +43,33 @@ static bool same_file(const std::string& x, const std::string& y) {
   return !std::filesystem::exists(px, e1) || std::filesystem::is_regular_file(px, e1);
 }
 
-// The paths of -o, --exr and --stats, each checked before the render.
-static void check_render_outputs(const Args& a, const std::string& png) {
-  std::vector<std::pair<std::string, std::string>> outs{{"-o", png}};
-  for (const char* flag : {"--exr", "--stats"})
-    if (auto p = a.get(flag)) outs.emplace_back(flag, *p);
+// Where one scene's outputs go: the image always, the EXR and the
+// statistics when asked for.
+struct RenderOutputs {
+  std::string png;
+  std::optional<std::string> exr, stats;
+};
+
+// One scene's outputs: -o, --exr and --stats name files (one scene only);
+// --out-dir, --exr-dir and --stats-dir name folders that get NAME.png,
+// NAME.exr and NAME.json (NAME: the scene file's name, "default" without one).
+static RenderOutputs render_outputs(const Args& a, const std::string& name) {
+  auto in = [&](const char* dir_flag, const std::string& ext) -> std::optional<std::string> {
+    if (auto d = a.get(dir_flag)) return (std::filesystem::path(*d) / (name + ext)).string();
+    return std::nullopt;
+  };
+  RenderOutputs o;
+  o.png = a.get("-o").value_or(in("--out-dir", ".png").value_or("out/" + name + ".png"));
+  o.exr = a.get("--exr") ? a.get("--exr") : in("--exr-dir", ".exr");
+  o.stats = a.get("--stats") ? a.get("--stats") : in("--stats-dir", ".json");
+  return o;
+}
+
+// The outputs' paths, each checked before the render.
+static void check_render_outputs(const RenderOutputs& o) {
+  std::vector<std::pair<std::string, std::string>> outs{{"the image", o.png}};
+  if (o.exr) outs.emplace_back("the EXR", *o.exr);
+  if (o.stats) outs.emplace_back("the statistics", *o.stats);
   for (size_t i = 0; i < outs.size(); ++i) {
     check_output_path(outs[i].second);
     for (size_t j = 0; j < i; ++j)
@@ -57,11 +80,11 @@ static void check_render_outputs(const Args& a, const std::string& png) {
 
 // All of them staged, then renamed together: a failure (a full disk while
 // writing the EXR) replaces none of them.
-static void write_render_outputs(const Args& a, const std::string& png, const RenderResult& r) {
+static void write_render_outputs(const RenderOutputs& o, const RenderResult& r) {
   OutputFiles files;
-  files.stage(png, encode_color_image(r.frame, png));
-  if (auto exr = a.get("--exr")) files.stage(*exr, encode_exr(r.frame));
-  if (auto st = a.get("--stats")) files.stage(*st, to_json(r.stats));
+  files.stage(o.png, encode_color_image(r.frame, o.png));
+  if (o.exr) files.stage(*o.exr, encode_exr(r.frame));
+  if (o.stats) files.stage(*o.stats, to_json(r.stats));
   files.commit();
 }
 
@@ -70,6 +93,9 @@ const char* const kRenderUsage =
     "                       [--width N] [--height N] [--bpp 1|4] [--expr F]\n"
     "                       [--method beam|ray|sample] [quality knobs]\n"
     "                       [--widen fast|exact] [--form affine|mean-value] [--device NAME|INDEX] [--validate]\n"
+    "       beamcast render SCENE|FOLDER ... [--out-dir DIR] [--exr-dir DIR] [--stats-dir DIR] [the flags above]\n"
+    "  --out-dir, --exr-dir, --stats-dir  NAME.png, NAME.exr, NAME.json per scene (NAME: its file's name);\n"
+    "                   several scenes or a folder make a batch: a failed scene is reported, the rest go on\n"
     "  --form F         beam: a polynomial's tight enclosure, its affine form (default) or the\n"
     "                   mean-value form that other formulas use\n"
     "  --help-knobs-markdown  the table of the knobs below in Markdown (the README's)\n"
@@ -80,6 +106,65 @@ std::string knob_flags_usage() {
   for (const KnobInfo& k : kKnobs)
     if (!k.flag.empty()) s += (s.empty() ? "[" : " [") + std::string(k.flag) + " " + std::string(k.metavar) + "]";
   return s;
+}
+
+// Renders one scene into its outputs and says what it wrote.
+static void render_and_write(const vk::Context& ctx, const RenderCommandLine& cl, const Scene& scene,
+                             const RenderOutputs& out) {
+  RenderOptions ro = render_options(scene);
+  ro.widen_exact = cl.widen_exact;
+  ro.affine = cl.affine;
+  for (const std::string& w : formula_warnings(scene)) std::cerr << "beamcast: warning: " << w << "\n";
+  Renderer renderer(ctx, scene, ro);
+  RenderResult r = renderer.render(scene);
+  write_render_outputs(out, r);
+  const RenderStats& s = r.stats;
+  double px = static_cast<double>(s.width) * s.height;
+  std::printf("wrote %s (%dx%d, %d beam%s/pixel, method %s) on %s\n", out.png.c_str(), s.width, s.height,
+              s.beams_per_pixel, s.beams_per_pixel > 1 ? "s" : "", s.method.c_str(), s.device.c_str());
+  std::printf("  device %.2f ms, wall %.2f ms, compile %.1f ms%s, warm-up %.1f ms\n", s.device_ms, s.wall_ms,
+              s.compile_ms, s.spirv_from_cache ? " (SPIR-V from cache)" : "", s.warmup_ms);
+  std::printf("  %.1f interval + %.1f point evaluations per pixel, %llu undecided\n", s.interval_evals / px,
+              s.point_evals / px, static_cast<unsigned long long>(s.undecided));
+  std::fflush(stdout);
+}
+
+// A batch (docs/spec.md §2): one Vulkan context for every scene; a scene
+// that fails (its file, its formula, its outputs, its render) is reported
+// with its file and the batch goes on, as one bad file in a folder of
+// scenes should not cost the others; the exit status is then the first
+// failure's, after a summary naming every failed scene. A context that
+// cannot be made fails them all at once.
+static int render_batch(const RenderCommandLine& cl) {
+  const Args& a = cl.args;
+  vk::Context ctx(context_options(a));
+  std::vector<std::string> failed;
+  int status = 0;
+  for (const std::string& file : cl.batch) {
+    try {
+      const Scene scene = render_scene(a.with_positional({file}));
+      const RenderOutputs out = render_outputs(a, scene_output_name(file));
+      check_render_outputs(out);
+      render_and_write(ctx, cl, scene, out);
+      ctx.check_validation();
+    } catch (const Error& e) {
+      std::cerr << "beamcast: " << file << ": " << (e.kind() == ErrorKind::Parse ? "formula error: " : "")
+                << e.what() << "\n";
+      if (!status) status = e.exit_code();
+      failed.push_back(file);
+      ctx.clear_validation();  // the next scene's messages are its own
+    } catch (const std::exception& e) {
+      std::cerr << "beamcast: " << file << ": internal error: " << e.what() << "\n";
+      if (!status) status = static_cast<int>(ErrorKind::Internal);
+      failed.push_back(file);
+    }
+  }
+  if (!failed.empty()) {
+    std::string names;
+    for (const std::string& f : failed) names += (names.empty() ? "" : ", ") + f;
+    std::cerr << "beamcast: " << failed.size() << " of " << cl.batch.size() << " scenes failed: " << names << "\n";
+  }
+  return status;
 }
 
 int cmd_render(int argc, char** argv) {
@@ -94,30 +179,14 @@ int cmd_render(int argc, char** argv) {
     std::fputs(knobs_markdown().c_str(), stdout);
     return 0;
   }
-  Scene& scene = cl.scene;
-  RenderOptions ro = render_options(scene);
-  ro.widen_exact = cl.widen_exact;
-  ro.affine = cl.affine;
-
-  std::string stem = a.positional().empty() ? "default" : std::filesystem::path(a.positional()[0]).stem().string();
-  std::string png = a.get("-o").value_or("out/" + stem + ".png");
-  check_render_outputs(a, png);  // an unwritable output fails before the render, not after it
-
-  Expr checked = parse(scene.formula, scene.params);  // formula errors before any Vulkan work
+  if (!cl.batch.empty()) return render_batch(cl);
+  const std::string name = a.positional().empty() ? "default" : scene_output_name(a.positional()[0]);
+  const RenderOutputs out = render_outputs(a, name);
+  check_render_outputs(out);  // an unwritable output fails before the render, not after it
+  Expr checked = parse(cl.scene.formula, cl.scene.params);  // formula errors before any Vulkan work
   (void)checked;
-  for (const std::string& w : formula_warnings(scene)) std::cerr << "beamcast: warning: " << w << "\n";
   vk::Context ctx(context_options(a));
-  Renderer renderer(ctx, scene, ro);
-  RenderResult r = renderer.render(scene);
-  write_render_outputs(a, png, r);
-  const RenderStats& s = r.stats;
-  double px = static_cast<double>(s.width) * s.height;
-  std::printf("wrote %s (%dx%d, %d beam%s/pixel, method %s) on %s\n", png.c_str(), s.width, s.height,
-              s.beams_per_pixel, s.beams_per_pixel > 1 ? "s" : "", s.method.c_str(), s.device.c_str());
-  std::printf("  device %.2f ms, wall %.2f ms, compile %.1f ms%s\n", s.device_ms, s.wall_ms, s.compile_ms,
-              s.spirv_from_cache ? " (SPIR-V from cache)" : "");
-  std::printf("  %.1f interval + %.1f point evaluations per pixel, %llu undecided\n", s.interval_evals / px,
-              s.point_evals / px, static_cast<unsigned long long>(s.undecided));
+  render_and_write(ctx, cl, cl.scene, out);
   ctx.check_validation();
   return 0;
 }

@@ -19,6 +19,8 @@ static const std::string kUsage =
     "                  " + app::knob_flags_usage() + "\n"
     "                  [--widen fast|exact] [--form affine|mean-value] [--device NAME|INDEX] [--validate]\n"
     "                  (render --help: the knobs)\n"
+    "  beamcast render SCENE|FOLDER ... [--out-dir DIR] [--exr-dir DIR] [--stats-dir DIR] [render's flags]\n"
+    "                  a batch in one process, outputs named from the scenes\n"
     "  beamcast eval --expr F --box x0,x1,y0,y1,z0,z1 [--cpu] [--device D] [--validate]\n"
     "  beamcast devices\n"
     "  beamcast bench [--suite methods|tiles] [--frames N] [--width N] [--scenes DIR] [--out DIR]\n"

@@ -634,7 +634,8 @@ TEST_F(CliErrors, BrokenSceneFile) {
 TEST_F(CliErrors, MissingSceneFile) {
   Result r = run({"render", path("nope.toml").string(), "-o", path("a.png").string(), "--validate"});
   expect_error(r, 5, {"nope.toml"});
-  expect_error(run({"render", dir_.string(), "-o", path("a.png").string(), "--validate"}), 5, {"directory"});
+  // A folder is a batch (test_cli_batch.cpp), which -o cannot name.
+  expect_error(run({"render", dir_.string(), "-o", path("a.png").string(), "--validate"}), 2, {"-o", "batch"});
 }
 
 // A bad size on the command line is a usage error naming the flag (not the
@@ -753,8 +754,10 @@ TEST_F(CliUsage, ArgumentsWhereNoneAreTaken) {
   expect_error(run({"eval", "stray", "--expr", "x", "--box", "0,1,0,1,0,1", "--cpu"}), 2, {"eval", "stray"});
   expect_error(run({"devices", "stray"}), 2, {"devices", "stray"});
   fs::path a = write("a.toml", "[surface]\nf = \"x\"\n"), b = write("b.toml", "[surface]\nf = \"y\"\n");
-  expect_error(run({"render", a.string(), b.string(), "-o", path("a.png").string()}), 2,
+  expect_error(run({"reference", a.string(), b.string(), "-o", path("a.exr").string()}), 2,
                {"at most one scene file", "b.toml"});
+  // Several scenes are a batch (test_cli_batch.cpp), whose outputs one -o cannot name.
+  expect_error(run({"render", a.string(), b.string(), "-o", path("a.png").string()}), 2, {"-o", "batch"});
 }
 
 TEST_F(CliUsage, ReferenceThreadsAreBounded) {

@@ -116,6 +116,11 @@ std::vector<std::string> Instance::messages() const {
   return messages_;
 }
 
+void Instance::clear_messages() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  messages_.clear();
+}
+
 // --- Device -------------------------------------------------------------------
 
 Device::Device(VkPhysicalDevice pd, uint32_t queue_family, const std::vector<const char*>& extensions) {

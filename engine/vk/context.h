@@ -46,6 +46,7 @@ class Instance {
   VkInstance get() const { return instance_; }
   bool validating() const { return messenger_ != VK_NULL_HANDLE; }
   std::vector<std::string> messages() const;
+  void clear_messages() const;
 
  private:
   static VKAPI_ATTR VkBool32 VKAPI_CALL on_message(VkDebugUtilsMessageSeverityFlagBitsEXT,
@@ -54,7 +55,7 @@ class Instance {
   VkInstance instance_ = VK_NULL_HANDLE;
   VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
   mutable std::mutex mu_;
-  std::vector<std::string> messages_;
+  mutable std::vector<std::string> messages_;
 };
 
 // Owns the VkDevice.
@@ -99,6 +100,8 @@ class Context {
   std::vector<std::string> validation_messages() const { return instance_->messages(); }
   bool validating() const { return instance_->validating(); }
   void check_validation() const;
+  // Forgets the messages so far (a batch's next scene reports only its own).
+  void clear_validation() const { instance_->clear_messages(); }
 
  private:
   std::string cache_path() const;
