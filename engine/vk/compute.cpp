@@ -37,6 +37,10 @@ Buffer::Buffer(const Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage) 
   memory_ = MemoryHandle(ctx.device(), m);
   check(vkBindBufferMemory(ctx.device(), b, m, 0), "vkBindBufferMemory");
   check(vkMapMemory(ctx.device(), m, 0, VK_WHOLE_SIZE, 0, &mapped_), "vkMapMemory");
+  // Touched once here, on the host: where the memory is the host's (a CPU
+  // device) its pages are otherwise faulted in by the first pass that
+  // writes them, inside the first frame's device time.
+  if (ctx.info().type == "CPU") std::memset(mapped_, 0, static_cast<size_t>(size));
   buffer_ = std::move(buffer);
 }
 
