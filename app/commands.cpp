@@ -148,8 +148,10 @@ static int render_batch(const RenderCommandLine& cl) {
       render_and_write(ctx, cl, scene, out);
       ctx.check_validation();
     } catch (const Error& e) {
-      std::cerr << "beamcast: " << file << ": " << (e.kind() == ErrorKind::Parse ? "formula error: " : "")
-                << e.what() << "\n";
+      // Named once: most messages already start with the scene's file.
+      const std::string what = e.what();
+      std::cerr << "beamcast: " << (what.rfind(file, 0) == 0 ? "" : file + ": ")
+                << (e.kind() == ErrorKind::Parse ? "formula error: " : "") << what << "\n";
       if (!status) status = e.exit_code();
       failed.push_back(file);
       ctx.clear_validation();  // the next scene's messages are its own
