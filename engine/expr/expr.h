@@ -31,15 +31,29 @@ struct Expr {
 
 // Limits on a formula (docs/spec.md §7): its length in bytes, and the
 // depth of its nesting (parentheses, function calls and the right operand
-// of '^' together), which bounds the parser's recursion. Both are far above
+// of '^' together, within one statement: a name is a leaf), which bounds
+// the parser's recursion. Both are far above
 // any formula written by hand, and leave room for generated models.
 inline constexpr size_t kMaxFormulaLength = 1000000;
 inline constexpr int kMaxFormulaDepth = 1000;
 
-// Parses `formula` (docs/spec.md §2 "Formula syntax") with named parameters
-// substituted as constants. Throws ParseError with the column (in code
-// points), or Error(ErrorKind::Parse) for a formula over kMaxFormulaLength.
+// Parses `formula` (docs/spec.md §2 "Formula syntax" and "Named
+// sub-expressions": definitions `NAME = EXPRESSION;`, then F's expression)
+// with named parameters substituted as constants. Throws ParseError with the
+// column (in code points), the reason naming the statement when there are
+// definitions, or Error(ErrorKind::Parse) for a formula over
+// kMaxFormulaLength.
 Expr parse(const std::string& formula, const std::map<std::string, double>& params = {});
+
+// A name defined before the formula, standing for the root of `expr` (a
+// scene's model, `model`); `what` says what it is in messages.
+struct Predefined {
+  std::string name;
+  const Expr* expr;
+  std::string what;
+};
+Expr parse(const std::string& formula, const std::map<std::string, double>& params,
+           const std::vector<Predefined>& predefined);
 
 // The formula as messages show it: valid UTF-8, each byte that is not
 // part of a UTF-8 sequence replaced by U+FFFD (so columns still count code

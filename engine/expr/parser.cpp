@@ -1,11 +1,14 @@
 // Formula → DAG. A recursive-descent parser over the grammar
+//   formula := (name '=' expr ';')* expr     (named sub-expressions)
 //   expr    := term (('+' | '-') term)*
 //   term    := unary (('*' | '/') unary)*
 //   unary   := '-' unary | power
 //   power   := primary ('^' unary)?          (right-associative, binds tightest)
 //   primary := number | name | name '(' expr (',' expr)* ')' | '(' expr ')'
 // Nodes are hash-consed and constant subexpressions folded (as double
-// intervals, so a folded constant still encloses the exact value).
+// intervals, so a folded constant still encloses the exact value) by the
+// builder the .vm reader shares (builder.h); a defined name is a leaf
+// that stands for its definition's node.
 // The recursion is bounded (docs/spec.md §7): a run of unary minuses is a
 // loop, and each '(' , function call and '^' operand counts one level of
 // kMaxFormulaDepth, so no formula can exhaust the stack.
@@ -20,77 +23,16 @@
 #include <cstdlib>
 #include <limits>
 #include <sstream>
-#include <tuple>
+#include <unordered_map>
 #include <vector>
 
 #include "interval/interval.h"
+#include "expr/builder.h"
 #include "expr/expr.h"
 #include "util/error.h"
 
 namespace beamcast {
 namespace {
-
-constexpr double kPiD = 3.141592653589793116;  // nearest double to pi
-constexpr double kED = 2.718281828459045091;   // nearest double to e
-
-class Builder {
- public:
-  Builder(Expr& e, const std::string& shown) : e_(e), shown_(shown) {}
-
-  const Node& node(int i) const { return e_.nodes[i]; }
-
-  int leaf(Op op, int column) {
-    Node n;
-    n.op = op;
-    n.column = column;
-    return intern(n);
-  }
-  int constant(double lo, double hi, int column) {
-    Node n;
-    n.lo = lo;
-    n.hi = hi;
-    n.column = column;
-    return intern(n);
-  }
-  // Builds op(a, b), folding it when every argument is a constant.
-  int apply(Op op, int a, int b, int n_exp, int column) {
-    if (op == Op::Add || op == Op::Mul || op == Op::Min || op == Op::Max)
-      if (b >= 0 && b < a) std::swap(a, b);  // commutative: one node for x*y and y*x
-    const Node& na = e_.nodes[a];
-    bool all_const = na.op == Op::Const && (b < 0 || e_.nodes[b].op == Op::Const);
-    if (all_const) {
-      Interval ia{na.lo, na.hi};
-      Interval ib = b >= 0 ? Interval{e_.nodes[b].lo, e_.nodes[b].hi} : Interval{};
-      Interval r = iv::apply(op, ia, ib, n_exp);
-      if (r.is_empty())
-        throw ParseError(shown_, column,
-                         std::string("'") + std::string(info(op).name) +
-                             "' is undefined for these constant arguments");
-      return constant(r.lo, r.hi, column);
-    }
-    Node n;
-    n.op = op;
-    n.a = a;
-    n.b = b;
-    n.n = n_exp;
-    n.column = column;
-    return intern(n);
-  }
-
- private:
-  int intern(const Node& n) {
-    auto key = std::make_tuple(static_cast<int>(n.op), n.a, n.b, n.n, n.lo, n.hi);
-    auto it = index_.find(key);
-    if (it != index_.end()) return it->second;
-    e_.nodes.push_back(n);
-    int id = static_cast<int>(e_.nodes.size()) - 1;
-    index_.emplace(key, id);
-    return id;
-  }
-  Expr& e_;
-  const std::string& shown_;  // the formula as messages show it
-  std::map<std::tuple<int, int, int, int, double, double>, int> index_;
-};
 
 // The formula as messages show it, and the column of each byte: columns
 // count code points, and a byte that is not part of valid UTF-8 is shown as
@@ -142,21 +84,127 @@ Display display(const std::string& s) {
 
 class Parser {
  public:
-  Parser(const std::string& s, const Display& d, const std::map<std::string, double>& params, Expr& e)
-      : s_(s), d_(d), params_(params), b_(e, d.text) {}
+  Parser(const std::string& s, const Display& d, const std::map<std::string, double>& params,
+         const std::vector<Predefined>& predefined, Expr& e)
+      : s_(s), d_(d), params_(params), b_(e, d.text) {
+    for (const Predefined& p : predefined) defined_[p.name] = Name{import(*p.expr), 0, p.what};
+  }
 
+  // formula := (name '=' expr ';')* expr. Each statement is parsed in turn;
+  // a name is a leaf that stands for its definition's node, so nesting
+  // through names costs no recursion.
   int parse_all() {
+    find_definitions();
+    for (statement_ = 1;; ++statement_) {
+      skip_ws();
+      size_t name_at = pos_, name_end = pos_;
+      const bool definition = definition_ahead(&name_end);
+      try {
+        if (!definition) return final_expression();
+        define(name_at, name_end);
+      } catch (const ParseError& e) {
+        // Name the statement when there is more than one.
+        std::string where = definition ? "the definition of '" + current_ + "'" : "the expression of F";
+        if (!definition && statement_ == 1) throw;
+        throw ParseError(d_.text, e.column(),
+                         "in statement " + std::to_string(statement_) + " (" + where + "): " + e.reason());
+      }
+    }
+  }
+
+ private:
+  struct Name {
+    int node;
+    int statement;     // where it is defined; 0: before the formula
+    std::string what;  // for a name defined before the formula: what it is
+  };
+
+  static bool ident_start(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
+  static bool ident_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
+
+  // Whether the statement at pos_ is `NAME = ...` (and where NAME ends).
+  bool definition_ahead(size_t* name_end) const {
+    size_t q = pos_;
+    if (q >= s_.size() || !ident_start(s_[q])) return false;
+    while (q < s_.size() && ident_char(s_[q])) ++q;
+    *name_end = q;
+    while (q < s_.size() && std::isspace(static_cast<unsigned char>(s_[q]))) ++q;
+    return q < s_.size() && s_[q] == '=';
+  }
+
+  // The names defined anywhere in the formula and their statements, read
+  // ahead in one pass so that a use before the definition is named as such.
+  void find_definitions() {
+    int statement = 1;
+    for (size_t p = 0; p <= s_.size(); ++p) {
+      if (p == 0 || s_[p - 1] == ';') {
+        if (p > 0) ++statement;
+        size_t q = p;
+        while (q < s_.size() && std::isspace(static_cast<unsigned char>(s_[q]))) ++q;
+        size_t start = q;
+        if (q < s_.size() && ident_start(s_[q])) {
+          while (q < s_.size() && ident_char(s_[q])) ++q;
+          size_t end = q;
+          while (q < s_.size() && std::isspace(static_cast<unsigned char>(s_[q]))) ++q;
+          if (q < s_.size() && s_[q] == '=') later_.emplace(s_.substr(start, end - start), statement);
+        }
+      }
+    }
+  }
+
+  void define(size_t name_at, size_t name_end) {
+    current_ = s_.substr(name_at, name_end - name_at);
+    const std::string& id = current_;
+    auto refuse = [&](const std::string& why) { fail_at(name_at, "'" + id + "' " + why + " and cannot be defined"); };
+    if (id == "x" || id == "y" || id == "z") refuse("is a variable");
+    if (id == "pi" || id == "e") refuse("is a constant");
+    if (function_by_name(id)) refuse("is a function");
+    if (params_.count(id)) refuse("is a parameter");
+    if (auto it = defined_.find(id); it != defined_.end()) {
+      const Name& n = it->second;
+      fail_at(name_at, "'" + id + "' is already defined (" +
+                           (n.statement == 0 ? n.what : "statement " + std::to_string(n.statement)) + ")");
+    }
+    pos_ = name_end;
     skip_ws();
-    int r = expr();
+    ++pos_;  // '='
+    const int r = expr();
+    skip_ws();
+    if (pos_ >= s_.size())
+      fail("expected ';' after the definition of '" + id + "' (the formula ends with the expression of F)");
+    if (s_[pos_] == ')') fail("unexpected ')'");
+    if (s_[pos_] != ';') fail("expected an operator or ';' after the definition of '" + id + "'");
+    ++pos_;
+    skip_ws();
+    if (pos_ >= s_.size()) fail("expected the expression of F after the definitions");
+    defined_[id] = Name{r, statement_, ""};
+  }
+
+  int final_expression() {
+    current_.clear();
+    const int r = expr();
     skip_ws();
     if (pos_ < s_.size()) {
       if (s_[pos_] == ')') fail("unexpected ')'");
+      if (s_[pos_] == ';')
+        fail("';' ends a definition (NAME = EXPRESSION;), but this is the expression of F, which ends the formula");
       fail("expected an operator or the end of the formula");
     }
     return r;
   }
 
- private:
+  // Copies the nodes of `e` into this formula's DAG; returns its root.
+  int import(const Expr& e) {
+    std::vector<int> id(e.nodes.size());
+    for (size_t i = 0; i < e.nodes.size(); ++i) {
+      Node n = e.nodes[i];
+      if (n.a >= 0) n.a = id[n.a];
+      if (n.b >= 0) n.b = id[n.b];
+      id[i] = b_.intern(n);
+    }
+    return id[e.root];
+  }
+
   [[noreturn]] void fail(const std::string& what) { fail_at(pos_, what); }
   [[noreturn]] void fail_at(size_t p, const std::string& what) { throw ParseError(d_.text, col(p), what); }
   void skip_ws() {
@@ -313,13 +361,8 @@ class Parser {
       while (digit(pos_)) ++pos_;
     }
     std::string text = s_.substr(start, pos_ - start);
-    // Enclose the decimal value: strtod rounds in the current rounding mode.
-    std::fesetround(FE_DOWNWARD);
-    double lo = std::strtod(text.c_str(), nullptr);
-    std::fesetround(FE_UPWARD);
-    double hi = std::strtod(text.c_str(), nullptr);
-    std::fesetround(FE_TONEAREST);
-    if (!std::isfinite(lo) || !std::isfinite(hi)) fail_at(start, "number '" + text + "' is out of range");
+    double lo = 0.0, hi = 0.0;
+    if (!detail::decimal_enclosure(text, &lo, &hi)) fail_at(start, "number '" + text + "' is out of range");
     return b_.constant(lo, hi, col(start));
   }
 
@@ -331,11 +374,17 @@ class Parser {
     if (id == "x") return b_.leaf(Op::VarX, column);
     if (id == "y") return b_.leaf(Op::VarY, column);
     if (id == "z") return b_.leaf(Op::VarZ, column);
-    if (id == "pi") return b_.constant(std::nextafter(kPiD, 0.0), std::nextafter(kPiD, 4.0), column);
-    if (id == "e") return b_.constant(std::nextafter(kED, 0.0), std::nextafter(kED, 4.0), column);
+    if (id == "pi") return b_.constant(std::nextafter(detail::kPiD, 0.0), std::nextafter(detail::kPiD, 4.0), column);
+    if (id == "e") return b_.constant(std::nextafter(detail::kED, 0.0), std::nextafter(detail::kED, 4.0), column);
     if (auto it = params_.find(id); it != params_.end()) return b_.constant(it->second, it->second, column);
+    if (auto it = defined_.find(id); it != defined_.end()) return it->second.node;
     auto fn = function_by_name(id);
-    if (!fn) fail_at(start, "unknown name '" + id + "'");
+    if (!fn) {
+      if (id == current_) fail_at(start, "'" + id + "' is used in its own definition");
+      if (auto it = later_.find(id); it != later_.end() && it->second > statement_)
+        fail_at(start, "'" + id + "' is used before its definition (statement " + std::to_string(it->second) + ")");
+      fail_at(start, "unknown name '" + id + "'");
+    }
     if (!eat('(')) fail("expected '(' after function '" + id + "'");
     Level level(*this, pos_ - 1);
     std::vector<int> args;
@@ -361,37 +410,23 @@ class Parser {
   const std::string& s_;
   const Display& d_;
   const std::map<std::string, double>& params_;
-  Builder b_;
+  detail::Builder b_;
   size_t pos_ = 0;
   int depth_ = 0;
+  int statement_ = 1;
+  std::string current_;                     // the name being defined, if any
+  std::unordered_map<std::string, Name> defined_;
+  std::unordered_map<std::string, int> later_;  // every name a statement defines: its first statement
 };
-
-// Keep only the nodes reachable from the root (folding leaves dead constants).
-void prune(Expr& e) {
-  std::vector<char> live(e.nodes.size(), 0);
-  live[e.root] = 1;
-  for (int i = e.root; i >= 0; --i) {
-    if (!live[i]) continue;
-    if (e.nodes[i].a >= 0) live[e.nodes[i].a] = 1;
-    if (e.nodes[i].b >= 0) live[e.nodes[i].b] = 1;
-  }
-  std::vector<int> remap(e.nodes.size(), -1);
-  std::vector<Node> out;
-  for (size_t i = 0; i < e.nodes.size(); ++i) {
-    if (!live[i]) continue;
-    Node n = e.nodes[i];
-    if (n.a >= 0) n.a = remap[n.a];
-    if (n.b >= 0) n.b = remap[n.b];
-    remap[i] = static_cast<int>(out.size());
-    out.push_back(n);
-  }
-  e.root = remap[e.root];
-  e.nodes = std::move(out);
-}
 
 }  // namespace
 
 Expr parse(const std::string& formula, const std::map<std::string, double>& params) {
+  return parse(formula, params, {});
+}
+
+Expr parse(const std::string& formula, const std::map<std::string, double>& params,
+           const std::vector<Predefined>& predefined) {
   // (Not a ParseError: its message would echo the whole formula.)
   if (formula.size() > kMaxFormulaLength)
     throw Error(ErrorKind::Parse, "formula error: the formula is " + std::to_string(formula.size()) +
@@ -404,9 +439,9 @@ Expr parse(const std::string& formula, const std::map<std::string, double>& para
   size_t layout = formula.find_first_of("\n\t");
   if (layout != std::string::npos)
     throw ParseError(shown.text, shown.columns[layout], "tabs and line breaks are not allowed in a formula");
-  Parser p(formula, shown, params, e);
+  Parser p(formula, shown, params, predefined, e);
   e.root = p.parse_all();
-  prune(e);
+  detail::prune(e);
   bool has_var = e.uses(Op::VarX) || e.uses(Op::VarY) || e.uses(Op::VarZ);
   if (!has_var) throw ParseError(shown.text, 1, "the formula does not depend on x, y or z");
   return e;
