@@ -123,12 +123,19 @@ double outward_bound(const std::string& text, bool lower, bool to_float, const s
   return f;
 }
 
-Scene scene_from_args(const Args& a, const char* command, const SceneLoader& load) {
+Scene scene_from_args(const Args& a, const char* command, const SceneLoader& load, const TapeReader& read_model) {
   if (a.positional().size() > 1)
     throw Error(ErrorKind::Usage, std::string(command) + " takes at most one scene file, got '" +
                                       a.positional()[1] + "' too");
   Scene scene = a.positional().empty() ? default_scene() : load(a.positional()[0]);
-  if (auto f = a.get("--expr")) scene.formula = *f;
+  const auto f = a.get("--expr"), m = a.get("--model");
+  if (f && m) throw Error(ErrorKind::Usage, "--expr and --model are exclusive: each replaces the scene's surface");
+  if (f) {
+    scene.formula = *f;
+    scene.model.clear();
+    scene.model_formula.clear();
+  }
+  if (m) set_model(scene, *m, "", "--model: ", read_model);
   scene.image.width = a.get_int("--width", scene.image.width, 1, kMaxImageSide);
   scene.image.height = a.get_int("--height", scene.image.height, 1, kMaxImageSide);
   if (a.get("--bpp")) {
@@ -173,6 +180,7 @@ void apply_knob_flags(const Args& a, RenderSettings& rs) {
 std::set<std::string> render_flags() {
   std::set<std::string> flags{"-o",       "--exr",  "--stats", "--width", "--height", "--bpp",
                               "--method", "--expr", "--widen", "--form",  "--device"};
+  flags.insert("--model");
   for (const KnobInfo& k : kKnobs)
     if (!k.flag.empty()) flags.insert(std::string(k.flag));
   return flags;
@@ -180,7 +188,8 @@ std::set<std::string> render_flags() {
 
 }  // namespace
 
-RenderCommandLine parse_render_command_line(int argc, char** argv, const SceneLoader& load) {
+RenderCommandLine parse_render_command_line(int argc, char** argv, const SceneLoader& load,
+                                            const TapeReader& read_model) {
   RenderCommandLine c{Args(argc, argv, 2, render_flags(), {"--validate", "--help", "-h", "--help-knobs-markdown"})};
   const Args& a = c.args;
   if (a.has("--help") || a.has("-h")) {
@@ -191,7 +200,7 @@ RenderCommandLine parse_render_command_line(int argc, char** argv, const SceneLo
     c.help = RenderCommandLine::Help::KnobsMarkdown;
     return c;
   }
-  c.scene = scene_from_args(a, "render", load);
+  c.scene = scene_from_args(a, "render", load, read_model);
   // Flags override the scene's [render] keys, each checked as it is read.
   RenderSettings& rs = c.scene.render;
   if (auto m = a.get("--method")) rs.method = method_by_name(*m);
@@ -209,14 +218,18 @@ RenderCommandLine parse_render_command_line(int argc, char** argv, const SceneLo
 }
 
 EvalCommandLine parse_eval_command_line(int argc, char** argv) {
-  EvalCommandLine c{Args(argc, argv, 2, {"--expr", "--box", "--device"}, {"--cpu", "--validate"})};
+  EvalCommandLine c{Args(argc, argv, 2, {"--expr", "--model", "--box", "--device"}, {"--cpu", "--validate"})};
   const Args& a = c.args;
   if (!a.positional().empty())
     throw Error(ErrorKind::Usage, "eval takes no positional arguments, got '" + a.positional()[0] + "'");
   auto f = a.get("--expr");
+  auto m = a.get("--model");
   auto box = a.get("--box");
-  if (!f || !box) throw Error(ErrorKind::Usage, "eval needs --expr F and --box x0,x1,y0,y1,z0,z1");
-  c.formula = *f;
+  if (f && m) throw Error(ErrorKind::Usage, "--expr and --model are exclusive: eval takes one surface");
+  if ((!f && !m) || !box)
+    throw Error(ErrorKind::Usage, "eval needs --expr F (or --model M.vm) and --box x0,x1,y0,y1,z0,z1");
+  if (f) c.formula = *f;
+  if (m) c.model = *m;
   c.cpu = a.has("--cpu");
   std::vector<std::string> items;
   for (size_t start = 0;;) {
@@ -236,11 +249,13 @@ EvalCommandLine parse_eval_command_line(int argc, char** argv) {
   return c;
 }
 
-ReferenceCommandLine parse_reference_command_line(int argc, char** argv, const SceneLoader& load) {
-  ReferenceCommandLine c{
-      Args(argc, argv, 2, {"-o", "--rays", "--width", "--height", "--bpp", "--expr", "--threads"}, {"--no-cache"})};
+ReferenceCommandLine parse_reference_command_line(int argc, char** argv, const SceneLoader& load,
+                                                  const TapeReader& read_model) {
+  ReferenceCommandLine c{Args(argc, argv, 2,
+                              {"-o", "--rays", "--width", "--height", "--bpp", "--expr", "--model", "--threads"},
+                              {"--no-cache"})};
   const Args& a = c.args;
-  c.scene = scene_from_args(a, "reference", load);
+  c.scene = scene_from_args(a, "reference", load, read_model);
   validate_scene(c.scene);
   if (a.get("--rays")) c.rays_per_side = a.get_int("--rays", 0, 1, kMaxRaysPerSide);
   c.threads = a.get_int("--threads", 0, 0, kMaxThreads);

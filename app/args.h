@@ -43,10 +43,11 @@ double parse_number(const std::string& text, const std::string& what);
 using SceneLoader = std::function<Scene(const std::string& path)>;
 
 // The scene a command works on: the positional scene file (or the built-in
-// default) with --expr, --width, --height and --bpp applied. A bad override
-// is blamed on its flag, not on the file. `command` names the command in
-// messages.
-Scene scene_from_args(const Args& a, const char* command, const SceneLoader& load = load_scene);
+// default) with --expr or --model (exclusive; read with `read_model`),
+// --width, --height and --bpp applied. A bad override is blamed on its flag,
+// not on the file. `command` names the command in messages.
+Scene scene_from_args(const Args& a, const char* command, const SceneLoader& load = load_scene,
+                      const TapeReader& read_model = read_tape_file);
 
 // `beamcast render ...`: the flags, the scene with every flag applied and
 // checked (validate_scene), and the evaluator's choices.
@@ -57,14 +58,16 @@ struct RenderCommandLine {
   bool widen_exact = false;
   bool affine = true;
 };
-RenderCommandLine parse_render_command_line(int argc, char** argv, const SceneLoader& load = load_scene);
+RenderCommandLine parse_render_command_line(int argc, char** argv, const SceneLoader& load = load_scene,
+                                            const TapeReader& read_model = read_tape_file);
 
-// `beamcast eval --expr F --box ...`: the box's bounds rounded outward to
-// the evaluator's precision (docs/spec.md §2 "Command line"): to doubles with
-// --cpu, else to floats.
+// `beamcast eval --expr F|--model M.vm --box ...`: the box's bounds rounded
+// outward to the evaluator's precision (docs/spec.md §2 "Command line"): to
+// doubles with --cpu, else to floats. The model is not read here.
 struct EvalCommandLine {
   Args args;
   std::string formula;
+  std::string model;  // --model: the tape's path (then formula is empty)
   bool cpu = false;
   std::array<double, 6> box{};  // x0 x1 y0 y1 z0 z1; each a float unless cpu
 };
@@ -84,6 +87,7 @@ struct ReferenceCommandLine {
   std::optional<int> rays_per_side;  // unset: the scene's default
   int threads = 0;                   // 0: all cores
 };
-ReferenceCommandLine parse_reference_command_line(int argc, char** argv, const SceneLoader& load = load_scene);
+ReferenceCommandLine parse_reference_command_line(int argc, char** argv, const SceneLoader& load = load_scene,
+                                                  const TapeReader& read_model = read_tape_file);
 
 }  // namespace beamcast::app

@@ -15,6 +15,7 @@
 #include "app/args.h"
 #include "cpu/evaluate.h"
 #include "eval/device_eval.h"
+#include "expr/vm.h"
 #include "image/image_io.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
@@ -67,7 +68,7 @@ static void write_render_outputs(const Args& a, const std::string& png, const Re
 
 const char* const kRenderUsage =
     "usage: beamcast render [SCENE] [-o out.png] [--exr out.exr] [--stats out.json]\n"
-    "                       [--width N] [--height N] [--bpp 1|4] [--expr F]\n"
+    "                       [--width N] [--height N] [--bpp 1|4] [--expr F | --model M.vm]\n"
     "                       [--method beam|ray|sample] [quality knobs]\n"
     "                       [--widen fast|exact] [--form affine|mean-value] [--device NAME|INDEX] [--validate]\n"
     "  --form F         beam: a polynomial's tight enclosure, its affine form (default) or the\n"
@@ -126,7 +127,7 @@ int cmd_eval(int argc, char** argv) {
   const EvalCommandLine cl = parse_eval_command_line(argc, argv);
   const Args& a = cl.args;
   const std::array<double, 6>& v = cl.box;
-  Expr e = parse(cl.formula);
+  Expr e = cl.model.empty() ? parse(cl.formula) : read_tape(read_tape_file(cl.model), cl.model).expr;
   if (cl.cpu) {
     Interval r = eval_interval(e, {v[0], v[1]}, {v[2], v[3]}, {v[4], v[5]});
     if (r.is_empty()) std::printf("empty\n");

@@ -215,9 +215,16 @@ void validate_render(const RenderSettings& rs, const std::string& src) {
 #undef BC_KNOB
 }
 
+// surface.model is relative to the scene file's folder.
+std::string model_path(const std::string& source, const std::string& m) {
+  const std::filesystem::path p(m);
+  if (p.is_absolute()) return m;
+  return (std::filesystem::path(source).parent_path() / p).lexically_normal().string();
+}
+
 }  // namespace
 
-Scene parse_scene(const std::string& toml_text, const std::string& source) {
+Scene parse_scene(const std::string& toml_text, const std::string& source, const TapeReader& read_tape) {
   toml::table root;
   try {
     root = toml::parse(toml_text, source);
@@ -229,7 +236,7 @@ Scene parse_scene(const std::string& toml_text, const std::string& source) {
 
   Scene s;
   s.source = source;
-  bool have_f = false;
+  bool have_f = false, have_model = false;
   const Reader r(source);
   Camera& c = s.camera;
 
@@ -240,6 +247,12 @@ Scene parse_scene(const std::string& toml_text, const std::string& source) {
                         s.formula = r.string(n, kk);
                         have_f = true;
                       }},
+                      {"model", [&](auto& n, auto& kk) {
+                         const std::string m = r.string(n, kk);
+                         if (m.empty()) fail(source, kk, "is empty (expected the path of a .vm tape)");
+                         s.model = model_path(source, m);
+                         have_model = true;
+                       }},
                       {"bounds", [&](auto& n, auto& kk) { s.bounds = r.numbers<6>(n, kk); }}});
     } else if (key == "params") {
       auto t = v.as_table();
@@ -297,7 +310,17 @@ Scene parse_scene(const std::string& toml_text, const std::string& source) {
                " (expected one of the tables surface, params, camera, image, shading, render)");
     }
   }
-  if (!have_f) fail(source, "surface.f", "missing (a scene needs a formula)");
+  if (!have_f && !have_model)
+    fail(source, "surface.f", "missing (a scene needs a formula, surface.f, or a model, surface.model)");
+  if (have_model) {
+    if (have_f && s.formula.find_first_not_of(" \t\r\n") == std::string::npos)
+      fail(source, "surface.f", "is empty (with surface.model, leave it out for the model alone)");
+    const std::string path = s.model, f = have_f ? s.formula : "";
+    s.formula.clear();
+    validate_scene(s);
+    set_model(s, path, f, source + ": surface.model: ", read_tape);
+    return s;
+  }
   validate_scene(s);
   check_formula(s, "surface.f");
   return s;
@@ -355,7 +378,10 @@ std::vector<std::string> formula_warnings(const Scene& s) {
   if (m >= 0.0 && m < kMinFormulaScale) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.3g", m);
-    out.push_back(s.source + ": surface.f: the formula is at most " + buf +
+    const std::string what = s.model.empty() ? "surface.f: the formula"
+                             : s.model_formula.empty() ? "surface.model: the model " + s.model
+                                                       : "surface.f: the formula over the model " + s.model;
+    out.push_back(s.source + ": " + what + " is at most " + buf +
                   " in magnitude over surface.bounds, too close to float's smallest normal number (1.2e-38) "
                   "for the device's interval arithmetic, which would report surface everywhere; multiply it "
                   "by a large constant (the surface F = 0 stays the same)");
@@ -388,7 +414,11 @@ Scene default_scene() {
 
 void validate_scene(const Scene& s) {
   const std::string& src = s.source;
-  if (s.formula.find_first_not_of(" \t\r\n") == std::string::npos) fail(src, "surface.f", "is empty");
+  // (With a model the formula is the tape's, set after these checks.)
+  if (s.model.empty() && s.formula.find_first_not_of(" \t\r\n") == std::string::npos)
+    fail(src, "surface.f", "is empty");
+  if (!s.model.empty() && s.params.count("model"))
+    fail(src, "params.model", "\"model\" names the value of surface.model in surface.f");
 
   if (!all_finite(s.bounds)) fail(src, "surface.bounds", "must be finite numbers, got " + show(s.bounds));
   check_magnitude(src, "surface.bounds", s.bounds);

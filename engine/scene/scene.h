@@ -1,13 +1,16 @@
 // A scene: what one picture needs and nothing more (docs/spec.md §2 "Scene file"):
 // the function and its box, the camera, the image, a few shading colours and
-// the method's knobs. Every key but surface.f has a default.
+// the method's knobs. Every key but the surface (surface.f, surface.model or
+// both) has a default.
 #pragma once
 #include <array>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "expr/vm.h"
 #include "scene/knobs.h"
 
 namespace beamcast {
@@ -50,7 +53,11 @@ struct RenderSettings {
 };
 
 struct Scene {
-  std::string formula;                               // surface.f
+  // The surface as parse() reads it: surface.f, or with a model the tape's
+  // formula text (expr/vm.h) followed by `model=ROOT;` and surface.f.
+  std::string formula;
+  std::string model;          // surface.model: the tape's path (resolved); empty: a formula
+  std::string model_formula;  // with a model: surface.f as written, over `model` (empty: the model alone)
   std::array<double, 6> bounds{-2, 2, -2, 2, -2, 2};  // xmin xmax ymin ymax zmin zmax
   std::map<std::string, double> params;              // [params]: named constants
   Camera camera;
@@ -64,6 +71,10 @@ struct Scene {
 // the 4 GiB a Vulkan storage buffer range may address on common devices.
 inline constexpr int kMaxImageSide = 16384;
 
+// Reads the text of a model's tape file (read_tape_file, expr/vm.h; tests
+// and the fuzzers stand in for it).
+using TapeReader = std::function<std::string(const std::string& path)>;
+
 // Parses a scene from TOML text; `source` names it in errors. Throws
 // beamcast::Error(ErrorKind::Scene) naming the file, the key and the problem
 // for: TOML syntax errors (with line and column), unknown tables or keys,
@@ -72,8 +83,22 @@ inline constexpr int kMaxImageSide = 16384;
 // 1 or 4, eye == target, up parallel to the view direction, unknown projection,
 // unknown method, quality knobs out of range: knob_problem, numbers past
 // what the device's floats hold); a formula error in surface.f is a
-// ParseError naming the file and the key (check_formula).
-Scene parse_scene(const std::string& toml_text, const std::string& source);
+// ParseError naming the file and the key (check_formula). surface.model is
+// a path relative to the folder of `source`, read with `read_tape`
+// (set_model).
+Scene parse_scene(const std::string& toml_text, const std::string& source,
+                  const TapeReader& read_tape = read_tape_file);
+
+// Makes the scene's surface the model at `path` (docs/spec.md §2 "Models as
+// tapes"), alone or under `formula` (a formula over the model's value,
+// named `model`, with the scene's params). `where` ("scene.toml:
+// surface.model: " or "--model: ") starts every message. Reads the tape with
+// `read` (ErrorKind::Io as it throws); a bad tape, a formula that does not
+// use `model`, a parameter named `model`, or a model whose formula text
+// would pass kMaxFormulaLength is ErrorKind::Scene; a formula error in
+// `formula` is a ParseError naming the file and surface.f.
+void set_model(Scene& s, const std::string& path, const std::string& formula, const std::string& where,
+               const TapeReader& read = read_tape_file);
 
 // The largest magnitude of a position, size or colour of a scene (bounds,
 // camera, shading; docs/spec.md §7): float's range with room for the ray
