@@ -13,9 +13,12 @@ add_library(beamcast_fuzz_core STATIC
   ${CMAKE_SOURCE_DIR}/engine/util/error.cpp
   ${CMAKE_SOURCE_DIR}/engine/ops/ops.cpp
   ${CMAKE_SOURCE_DIR}/engine/interval/interval.cpp
+  ${CMAKE_SOURCE_DIR}/engine/expr/builder.cpp
   ${CMAKE_SOURCE_DIR}/engine/expr/parser.cpp
+  ${CMAKE_SOURCE_DIR}/engine/expr/vm.cpp
   ${CMAKE_SOURCE_DIR}/engine/cpu/evaluate.cpp
   ${CMAKE_SOURCE_DIR}/engine/scene/scene.cpp
+  ${CMAKE_SOURCE_DIR}/engine/scene/scene_model.cpp
   ${CMAKE_SOURCE_DIR}/engine/scene/knobs.cpp
   ${CMAKE_SOURCE_DIR}/engine/scene/camera.cpp
   ${CMAKE_SOURCE_DIR}/app/args.cpp
@@ -28,7 +31,7 @@ target_link_libraries(beamcast_fuzz_core PUBLIC glm::glm tomlplusplus::tomlplusp
 set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/interval/interval.cpp ${CMAKE_SOURCE_DIR}/engine/cpu/evaluate.cpp
   PROPERTIES COMPILE_OPTIONS "-frounding-math;-fno-fast-math")
 
-foreach(t formula scene command_line)
+foreach(t formula vm scene command_line)
   add_executable(fuzz_${t} ${CMAKE_SOURCE_DIR}/fuzz/fuzz_${t}.cpp)
   target_compile_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)

@@ -13,8 +13,13 @@ namespace beamcast::fuzz {
 // A formula: parse it (with the parameters R and r), then evaluate it over a
 // box and at a point on the CPU.
 void formula(std::string_view text);
-// A scene file's TOML text: parse_scene, then its formula as above.
+// A scene file's TOML text: parse_scene, then its formula as above. A
+// surface.model is not read: a small tape stands in for every path.
 void scene(std::string_view text);
+// A .vm tape: read_tape, then its DAG evaluated as above, and its formula
+// text parsed back, which must give the same DAG (anything else is a bug,
+// thrown as std::logic_error).
+void vm(std::string_view text);
 // A command line, one argument per line; the first line is the command
 // (render, eval, reference, or anything else for the bare flag reader).
 // Parses it as that command would, without rendering or reading files.

@@ -29,6 +29,7 @@ struct Target {
 
 const Target kTargets[] = {
     {"formula", beamcast::fuzz::formula},
+    {"vm", beamcast::fuzz::vm},
     {"scene", beamcast::fuzz::scene},
     {"command_line", beamcast::fuzz::command_line},
 };
@@ -64,7 +65,7 @@ int replay(const char* sub) {
 
 }  // namespace
 
-TEST(FuzzRegressions, SeedCorporaAreAnswered) { EXPECT_GE(replay("corpus"), 3 * 5); }
+TEST(FuzzRegressions, SeedCorporaAreAnswered) { EXPECT_GE(replay("corpus"), 4 * 5); }
 
 TEST(FuzzRegressions, CrashesFoundStayFixed) { replay("regressions"); }
 
