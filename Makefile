@@ -8,14 +8,14 @@ ASAN_BUILD ?= build-asan
 FUZZ_BUILD ?= build-fuzz
 JOBS  ?= $(shell nproc)
 # Seconds each fuzzer runs in `make test`.
-FUZZ_SECONDS ?= 20
-FUZZ_TARGETS := formula scene command_line
+FUZZ_SECONDS ?= 15
+FUZZ_TARGETS := formula vm scene command_line
 # The tests that need no Vulkan device: parser, DAG, CPU intervals, scene,
 # knobs, layering, metrics, the CPU reference and its cache, image I/O, the
 # fuzz corpora and the command-line parsing. The device tests are left out:
 # under ASan lavapipe reports leaks from Mesa's own code (no symbols to
 # suppress by) and runs two to three times slower.
-ASAN_TESTS := Cpu*:Dag*:Parser*:Scene.*:Scene/SceneBroken.*:Knobs*:Layering*:Metrics.*:RotateCamera*:Reference.*:ReferenceCull*:ReferenceCache*:CacheDir*:Progress*:ImageIo*:TrigConstants*:FuzzRegressions*:CliUsage*
+ASAN_TESTS := Cpu*:Dag*:Parser*:Vm*:Scene.*:Scene/SceneBroken.*:SceneModel*:Knobs*:Layering*:Metrics.*:RotateCamera*:Reference.*:ReferenceCull*:ReferenceCache*:CacheDir*:Progress*:ImageIo*:TrigConstants*:FuzzRegressions*:CliUsage*:CliModelUsage*
 
 .PHONY: setup build run test asan-build asan-test fuzz-build fuzz results stress clean
 setup:
