@@ -167,12 +167,14 @@ TEST(VmReader, ConstantsAreEnclosedAsInFormulas) {
                         Case{"1e-30", "x + 1e-30"}, Case{"-7", "x + -7"}, Case{"3.", "x + 3."}}) {
     SCOPED_TRACE(c.tape_constant);
     const Tape t = read_tape(std::string("k const ") + c.tape_constant + "\nx var-x\nr add x k\n", "c.vm");
-    const Node &a = only_constant(t.expr), &b = only_constant(parse(c.formula));
+    const Expr f = parse(c.formula);
+    const Node &a = only_constant(t.expr), &b = only_constant(f);
     EXPECT_EQ(a.lo, b.lo);
     EXPECT_EQ(a.hi, b.hi);
   }
   // A decimal that is no double is enclosed by the two doubles around it.
-  const Node& k = only_constant(read_tape("k const 0.1\nx var-x\nr add x k\n", "c.vm").expr);
+  const Tape t = read_tape("k const 0.1\nx var-x\nr add x k\n", "c.vm");
+  const Node& k = only_constant(t.expr);
   EXPECT_EQ(k.hi, std::nextafter(k.lo, 1.0));
 }
 
