@@ -16,6 +16,7 @@
 #include "app/args.h"
 #include "cpu/evaluate.h"
 #include "eval/device_eval.h"
+#include "expr/vm.h"
 #include "image/image_io.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
@@ -90,7 +91,7 @@ static void write_render_outputs(const RenderOutputs& o, const RenderResult& r) 
 
 const char* const kRenderUsage =
     "usage: beamcast render [SCENE] [-o out.png] [--exr out.exr] [--stats out.json]\n"
-    "                       [--width N] [--height N] [--bpp 1|4] [--expr F]\n"
+    "                       [--width N] [--height N] [--bpp 1|4] [--expr F | --model M.vm]\n"
     "                       [--method beam|ray|sample] [quality knobs]\n"
     "                       [--widen fast|exact] [--form affine|mean-value] [--device NAME|INDEX] [--validate]\n"
     "       beamcast render SCENE|FOLDER ... [--out-dir DIR] [--exr-dir DIR] [--stats-dir DIR] [the flags above]\n"
@@ -199,7 +200,7 @@ int cmd_eval(int argc, char** argv) {
   const EvalCommandLine cl = parse_eval_command_line(argc, argv);
   const Args& a = cl.args;
   const std::array<double, 6>& v = cl.box;
-  Expr e = parse(cl.formula);
+  Expr e = cl.model.empty() ? parse(cl.formula) : read_tape(read_tape_file(cl.model), cl.model).expr;
   if (cl.cpu) {
     Interval r = eval_interval(e, {v[0], v[1]}, {v[2], v[3]}, {v[4], v[5]});
     if (r.is_empty()) std::printf("empty\n");
