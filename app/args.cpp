@@ -240,8 +240,10 @@ RenderCommandLine parse_render_command_line(int argc, char** argv, const SceneLo
   if (pos.size() > 1 || (pos.size() == 1 && std::filesystem::is_directory(pos[0], ec))) {
     for (const char* flag : {"-o", "--exr", "--stats"})
       if (a.get(flag))
-        throw Error(ErrorKind::Usage, std::string(flag) + " names one file, but a batch renders several scenes: "
-                                      "use --out-dir, --exr-dir and --stats-dir");
+        throw Error(ErrorKind::Usage,
+                    std::string(flag) + " names one file, but " +
+                        (pos.size() == 1 ? pos[0] + " is a folder, a batch of scenes" : std::string("a batch renders several scenes")) +
+                        ": use --out-dir, --exr-dir and --stats-dir");
     c.batch = expand_scene_inputs(pos);
   } else {
     c.scene = render_scene(a, load, read_model);

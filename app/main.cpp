@@ -15,13 +15,13 @@ using namespace beamcast;
 static const std::string kUsage =
     "usage:\n"
     "  beamcast render [SCENE] [-o out.png] [--exr out.exr] [--stats out.json]\n"
-    "                  [--width N] [--height N] [--bpp 1|4] [--method beam|ray|sample] [--expr F]\n"
+    "                  [--width N] [--height N] [--bpp 1|4] [--method beam|ray|sample] [--expr F|--model M.vm]\n"
     "                  " + app::knob_flags_usage() + "\n"
     "                  [--widen fast|exact] [--form affine|mean-value] [--device NAME|INDEX] [--validate]\n"
     "                  (render --help: the knobs)\n"
     "  beamcast render SCENE|FOLDER ... [--out-dir DIR] [--exr-dir DIR] [--stats-dir DIR] [render's flags]\n"
     "                  a batch in one process, outputs named from the scenes\n"
-    "  beamcast eval --expr F --box x0,x1,y0,y1,z0,z1 [--cpu] [--device D] [--validate]\n"
+    "  beamcast eval --expr F|--model M.vm --box x0,x1,y0,y1,z0,z1 [--cpu] [--device D] [--validate]\n"
     "  beamcast devices\n"
     "  beamcast bench [--suite methods|tiles] [--frames N] [--width N] [--scenes DIR] [--out DIR]\n"
     "  beamcast bench --suite quick|gallery|full|stress|tiny [--only a,b] [--sizes 256,512] [--bpp 1,4]\n"
@@ -29,7 +29,7 @@ static const std::string kUsage =
     "                 [--save-images DIR] [--no-cache]   speed against accuracy, with charts\n"
     "  beamcast bench-eval [--boxes N] [--repeat N] [--out FILE]   interval evaluations/s\n"
     "  beamcast reference [SCENE] [-o out.exr] [--rays N] [--bpp 1|4] [--no-cache] [--width N] [--height N]\n"
-    "                     [--expr F] [--threads N]   the CPU reference (A, Z, N), cached; --threads 0..256 (0: all cores)\n"
+    "                     [--expr F|--model M.vm] [--threads N]   the CPU reference (A, Z, N), cached; --threads 0..256 (0: all cores)\n"
     "  beamcast compare IMAGE.exr REFERENCE.exr [--json out.json] [--csv out.csv] [--temporal IMAGE2.exr]\n";
 
 int main(int argc, char** argv) {

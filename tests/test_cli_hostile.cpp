@@ -100,7 +100,8 @@ TEST_F(CliHostile, OddTomlNamesTheFileAndKey) {
 TEST_F(CliHostile, PathsNameTheProblem) {
   write("ok.toml", kBase);
   fs::create_directories(dir_ / "adir");
-  expect_error({"render", "adir", "-o", "a.png"}, 5, {"adir", "directory"});
+  // A folder is a batch of its scenes, which one -o cannot serve.
+  expect_error({"render", "adir", "-o", "a.png"}, 2, {"-o", "adir", "folder", "--out-dir"});
   expect_error({"render", "nope.toml", "-o", "a.png"}, 5, {"nope.toml"});
   expect_error({"render", "ok.toml", "-o", "adir"}, 5, {"adir", "folder"});
   expect_error({"render", "ok.toml", "-o", "adir/"}, 5, {"adir/", "folder"});
