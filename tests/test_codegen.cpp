@@ -4,14 +4,20 @@
 // compile error names its line.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
 #include <unistd.h>
 
 #include "codegen/compiler.h"
+#include "codegen/embedded.h"
 #include "codegen/glsl.h"
 #include "util/error.h"
 
@@ -89,24 +95,27 @@ TEST(Codegen, LargeIntegerPowersInEveryEvaluator) {
   EXPECT_TRUE(affine_supported(parse("x^64 + y")));
   EXPECT_FALSE(has(generate_evaluator(parse("x^65 + y"), Evaluator::Interval), "#if !BC_WIDEN_EXACT"));
   std::string src = assemble_shader(e, "ray/ray.comp", {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, {});
-  EXPECT_TRUE(has(src, "i_powi(X, 1073741823)")) << src;
+  EXPECT_TRUE(has(src, "i_powi_1073741823(X)")) << src;
   EXPECT_NO_THROW(compile_compute(src, "powers.comp"));
 }
 
-// Powers up to 64 call loop-free helpers, not the library's loops (each
+// Integer powers call loop-free helpers, not the library's loops: each
 // inlined loop costs lavapipe's pipeline creation far more than its
-// products: docs/platform.md): no generated evaluator holds a loop, and a
-// helper used by two evaluators of one shader is defined once.
-TEST(Codegen, SmallPowersAreLoopFree) {
-  // (Not y^-64: its derivative is y^-65, by repeated squaring.)
-  for (const char* f : {"x^2 + y^3 - z^4 + (x*y)^7 - 1", "sqrt(x^2 + y^2) - z^-3 + abs(y)^5", "x^64 - y^-63"}) {
+// products (docs/platform.md), and every iteration spends the device's loop
+// limit (docs/spec.md §7). No generated evaluator holds a loop, whatever
+// the power, and a helper used by two evaluators of one shader is defined
+// once.
+TEST(Codegen, IntegerPowersAreLoopFree) {
+  for (const char* f : {"x^2 + y^3 - z^4 + (x*y)^7 - 1", "sqrt(x^2 + y^2) - z^-3 + abs(y)^5", "x^64 - y^-63 + z^-64",
+                        "x^65 - y^1000 + z^-70 + (x*y)^1073741824 - x^-1073741824 + y^0", "x^65537 - y^-1073741823"}) {
     Expr e = parse(f);
     for (Evaluator w : {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient, Evaluator::IntervalGradient,
                         Evaluator::PointBound, Evaluator::Affine}) {
       if (w == Evaluator::Affine && !affine_supported(e)) continue;
       std::string body = generate_evaluator(e, w);
-      EXPECT_FALSE(has(body, "for (")) << f << "\n" << body;
-      for (const char* lib : {"i_powi(", "u_powi(", "u_pow(", "u_mag_pow(", "p_powi(", "g_powi(", "af_powi("})
+      for (const char* loop : {"for (", "while (", "do {"}) EXPECT_FALSE(has(body, loop)) << f << "\n" << body;
+      for (const char* lib : {"i_powi(", "u_powi(", "u_pow(", "u_mag_pow(", "p_powi(", "g_powi(", "af_powi(",
+                              "_large("})
         EXPECT_FALSE(has(body, lib)) << f << ": " << lib << "\n" << body;
     }
     std::vector<Evaluator> all = {Evaluator::Interval, Evaluator::IntervalGradient, Evaluator::PointBound,
@@ -115,6 +124,139 @@ TEST(Codegen, SmallPowersAreLoopFree) {
     ShaderOptions so;
     so.defines = {{"BC_EVAL_MODE", "5"}, {"BC_AF_DIM", "3"}};
     EXPECT_NO_THROW(compile_compute(assemble_shader(e, "eval/eval.comp", all, so), "powers.comp")) << f;
+  }
+  // Repeated squaring: about 2 log2 n products per end point, not n.
+  std::string body = generate_evaluator(parse("x^1073741823"), Evaluator::Interval);
+  EXPECT_LT(body.size(), 8000u) << body;
+}
+
+// GLSL's functions by name (overloads together) with their bodies, and
+// each #define as one more "function" (its text), comments stripped: enough
+// to follow calls through a shader, over-approximated (every identifier a
+// body names counts as a call).
+std::map<std::string, std::string> functions(const std::string& src) {
+  std::string code, text;
+  for (size_t i = 0; i < src.size(); ++i) {  // strip comments
+    if (src.compare(i, 2, "//") == 0) i = std::min(src.find('\n', i), src.size()) - 1;
+    else if (src.compare(i, 2, "/*") == 0) i = std::min(src.find("*/", i), src.size()) + 1;
+    else text += src[i];
+  }
+  std::map<std::string, std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    size_t h = line.find_first_not_of(" \t");
+    if (h != std::string::npos && line[h] == '#') {
+      std::istringstream ls(line.substr(h + 1));
+      std::string directive, name;
+      if (ls >> directive >> name && directive == "define") out[name.substr(0, name.find('('))] += line;
+      continue;
+    }
+    code += line + "\n";
+  }
+  int depth = 0;
+  size_t head = 0, open = 0;
+  for (size_t i = 0; i < code.size(); ++i) {
+    if (code[i] == '{' && depth++ == 0) open = i;
+    if (code[i] == '}' && --depth == 0) {
+      std::string header = code.substr(head, open - head);
+      size_t paren = header.find('(');
+      if (paren != std::string::npos) {
+        size_t end = header.find_last_not_of(" \t\n", paren - 1) + 1, start = end;
+        while (start > 0 && (std::isalnum(static_cast<unsigned char>(header[start - 1])) || header[start - 1] == '_'))
+          --start;
+        out[header.substr(start, end - start)] += code.substr(open, i - open + 1);
+      }
+      head = i + 1;
+    }
+    if (code[i] == ';' && depth == 0) head = i + 1;
+  }
+  return out;
+}
+
+std::set<std::string> identifiers(const std::string& s) {
+  std::set<std::string> ids;
+  for (size_t i = 0; i < s.size();) {
+    auto word = [&](size_t k) { return std::isalnum(static_cast<unsigned char>(s[k])) || s[k] == '_'; };
+    if (!word(i)) { ++i; continue; }
+    size_t j = i;
+    while (j < s.size() && word(j)) ++j;
+    if (!std::isdigit(static_cast<unsigned char>(s[i]))) ids.insert(s.substr(i, j - i));
+    i = j;
+  }
+  return ids;
+}
+
+bool holds_loop(const std::string& body) {
+  for (const std::string& id : identifiers(body))
+    if (id == "for" || id == "while" || id == "do") return true;
+  return false;
+}
+
+// The functions a shader's main reaches, over its calls.
+std::set<std::string> reachable(const std::map<std::string, std::string>& fns) {
+  std::set<std::string> seen = {"main"};
+  std::vector<std::string> todo = {"main"};
+  while (!todo.empty()) {
+    std::string f = todo.back();
+    todo.pop_back();
+    auto it = fns.find(f);
+    if (it == fns.end()) continue;
+    for (const std::string& id : identifiers(it->second))
+      if (fns.count(id) && seen.insert(id).second) todo.push_back(id);
+  }
+  return seen;
+}
+
+// The loops a pass runs are its own, counted against the device's loop
+// limit (docs/spec.md §7): no function of the op libraries or of the
+// generated evaluators that a beam or ray pass reaches holds a loop, for a
+// formula with every op and powers past 64 (and, for the affine form, a
+// polynomial up to 64).
+TEST(Codegen, PassesReachNoLoopOutsideTheirOwn) {
+  std::map<std::string, std::string> formula_code;  // the libraries' functions and the evaluators'
+  for (const embedded::File& f : embedded::files())
+    if (std::string(f.path).rfind("lib/", 0) == 0)
+      for (auto& [name, body] : functions(f.text)) formula_code[name] += body;
+  ASSERT_TRUE(holds_loop(formula_code.at("iv_pow_large"))) << "the loop finder finds the library's loops";
+  const Evaluator E = Evaluator::Interval, P = Evaluator::Point, G = Evaluator::Gradient,
+                  IG = Evaluator::IntervalGradient, PB = Evaluator::PointBound, A = Evaluator::Affine;
+  const std::string general =
+      "min(sin(x)*cos(y) + tan(z) - atan(x/y), max(sqrt(abs(x)) + exp(y) - log(z^2 + 1), pow(x^2 + 1, 0.3))) - x^65 + "
+      "y^1000 - z^-70 + (x*y)^1073741824 - x^-1073741824 + z^-64 + y^7 - 1";
+  const std::string polynomial = "x^64 - y^63*z + (x*y)^5 - z^2 + 1";
+  struct Build {
+    const std::string* f;
+    const char* pass;
+    std::vector<Evaluator> evs;
+  };
+  std::vector<Build> builds = {{&general, "ray/ray.comp", {E, P, G}},    {&general, "beam/cast.comp", {E}},
+                               {&general, "beam/cast.comp", {E, IG, PB}}, {&polynomial, "beam/cast.comp", {E, A}},
+                               {&general, "beam/probe.comp", {P, G}}};
+  for (const char* shade : {"beam/shade_pixels.comp", "beam/shade_hits.comp", "beam/shade_march.comp",
+                            "beam/shade_search.comp", "beam/shade_search_refill.comp"}) {
+    builds.push_back({&general, shade, {E, P, G}});
+    builds.push_back({&general, shade, {E, P, G, IG, PB}});
+    builds.push_back({&polynomial, shade, {E, P, G, A}});
+  }
+  for (const Build& b : builds) {
+    Expr e = parse(*b.f);
+    if (std::find(b.evs.begin(), b.evs.end(), A) != b.evs.end()) {
+      ASSERT_TRUE(affine_supported(e));
+    }
+    std::map<std::string, std::string> own = formula_code;
+    for (Evaluator w : b.evs)
+      for (auto& [name, body] : functions(generate_evaluator(e, w))) own[name] += body;
+    std::map<std::string, std::string> fns = functions(assemble_shader(e, b.pass, b.evs, {}));
+    std::set<std::string> reached = reachable(fns);
+    SCOPED_TRACE(std::string(b.pass) + " of " + *b.f);
+    auto evaluator = [](const std::string& f) { return f.rfind("bc_f_", 0) == 0; };
+    if (std::string(b.pass) != "beam/shade_pixels.comp") {  // (which runs no evaluator)
+      EXPECT_TRUE(std::any_of(reached.begin(), reached.end(), evaluator)) << "the pass reaches an evaluator";
+    }
+    for (const std::string& f : reached)
+      if (own.count(f)) {
+        EXPECT_FALSE(holds_loop(fns.at(f))) << f << " holds a loop:\n" << fns.at(f);
+      }
   }
 }
 

@@ -7,6 +7,7 @@
 // gradient it is built from).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -90,10 +91,17 @@ const Case kCases[] = {
     {"dingdong", "x^2 + y^2 - (1 - z)*z^2", 2},
     {"blobs", "exp(-4*((x-0.5)^2 + y^2 + z^2)) + exp(-4*((x+0.5)^2 + y^2 + z^2)) - 0.5", 3},
     {"gyroid", "sin(x)*cos(y) + sin(y)*cos(z) + sin(z)*cos(x)", 10},
+    // (Last, so the cases above keep their seeds.) Past 64 the generated code is the library's repeated squaring unrolled
+    // (engine/codegen/powers.h): every bit pattern's steps, bases near 1
+    // in magnitude (where the products round most), powers up to 2^30.
+    {"powi_100", "x^100 - y^-100 + (x - z)^65 - (y + z)^-70", 1.0f},
+    {"powi_giant_65537", "x^65537 - y^65536 + z^-65537", 1.0f},
+    {"powi_giant_max", "x^1073741824 - y^-1073741824 + z^1073741823", 1.0f},
+    {"powi_giant_near_one", "(x + 1)^65537 - (y - 1)^-1000 + (z + 1)^-1073741823", 0.001f},
 };
 
 constexpr int kBoxes = 4096;       // per case and widening mode
-constexpr int kPointsPerBox = 8;   // total pairs: 38 cases * 4 modes * 32768 = 5.0M
+constexpr int kPointsPerBox = 8;   // total pairs: 47 cases * 4 modes * 32768 = 6.2M
 static_assert(sizeof(kCases) / sizeof(kCases[0]) * 2 * kBoxes * kPointsPerBox >= 1000000,
               "the suite must check at least 10^6 (box, point) pairs");
 
@@ -336,7 +344,7 @@ TEST_P(DeviceGradientSoundness, DerivativesLieInTheDeviceEnclosures) {
                            << "): " << violations << " of " << checked << " derivatives; first: " << first;
   // Most of a giant power's derivatives overflow double (|x| > 1, or |z| < 1
   // for its negative power), so fewer of its points have a finite gradient.
-  const long needed = std::string(c.name) == "powi_giant" ? 1L * kBoxes * kPointsPerBox / 8
+  const long needed = std::string(c.name).rfind("powi_giant", 0) == 0 ? 1L * kBoxes * kPointsPerBox / 8
                                                           : 3L * kBoxes * kPointsPerBox / 4;
   EXPECT_GT(checked, needed) << "too few points with a finite gradient in " << c.name;
   test::expect_no_validation();
@@ -519,9 +527,12 @@ TEST(DevicePointAndGradient, LargeIntegerPowers) {
     const char* f;
     float x;
   };
-  const C cases[] = {{"x^65", -1.01f},    {"x^65", 1.01f},     {"x^1000", -1.001f}, {"x^1001", -0.9995f},
-                     {"x^-65", -1.02f},   {"x^-1001", 1.0005f}, {"x^1073741823", -1.0f},
-                     {"x^1073741824", 0.5f}};
+  const C cases[] = {{"x^65", -1.01f},         {"x^65", 1.01f},          {"x^1000", -1.001f},
+                     {"x^1001", -0.9995f},      {"x^-65", -1.02f},        {"x^-1001", 1.0005f},
+                     {"x^1073741823", -1.0f},   {"x^1073741824", 0.5f},   {"x^100", -1.1f},
+                     {"x^-100", 0.9f},          {"x^65537", 1.0001f},     {"x^-65537", -0.9999f},
+                     {"x^-1073741824", -1.0f},  {"x^-1073741823", -1.0f}, {"x^1073741824", -1.0f},
+                     {"x^-1073741824", 2.0f}};
   for (const C& c : cases) {
     SCOPED_TRACE(std::string(c.f) + " at " + std::to_string(c.x));
     Expr e = parse(c.f);
@@ -531,10 +542,12 @@ TEST(DevicePointAndGradient, LargeIntegerPowers) {
     glm::vec4 g = ge.gradients(pts)[0];
     double ref = eval_point(e, c.x, 0, 0);
     Gradient gr = eval_gradient(e, c.x, 0, 0);
-    // Float products: within about |n| ulps.
-    EXPECT_NEAR(v, ref, 2.5e-4 * std::fabs(ref) + 1e-30);
-    EXPECT_NEAR(g.x, ref, 2.5e-4 * std::fabs(ref) + 1e-30);
-    EXPECT_NEAR(g.y, gr.dx, 2.5e-4 * std::fabs(gr.dx) + 1e-30);
+    // Float products: within about |n| ulps (each squaring doubles the
+    // relative error it is handed).
+    const double n = std::fabs(e.nodes[e.root].n), rel = std::max(2.5e-4, 2.0 * n * 0x1p-24);
+    EXPECT_NEAR(v, ref, rel * std::fabs(ref) + 1e-30);
+    EXPECT_NEAR(g.x, ref, rel * std::fabs(ref) + 1e-30);
+    EXPECT_NEAR(g.y, gr.dx, rel * std::fabs(gr.dx) + 1e-30);
   }
   test::expect_no_validation();
 }

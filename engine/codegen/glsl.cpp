@@ -162,11 +162,10 @@ std::string generate_evaluator(const Expr& e, Evaluator w) {
       case Op::VarX:
       case Op::VarY:
       case Op::VarZ: os << leaf_value(n, gradient); break;
-      // Past 64 (and x^0) the library's repeated squaring; else a
-      // loop-free helper (codegen/powers.h).
+      // A loop-free helper, any n (codegen/powers.h).
       case Op::PowI:
-        if (n.n == 0 || n.n > 64 || n.n < -64) os << P << "powi_large(v" << n.a << ", " << n.n << ")";
-        else os << codegen::pow_call(gradient ? codegen::PowKind::Gradient : codegen::PowKind::Point, n.n, "v" + std::to_string(n.a), defs);
+        os << codegen::pow_call(gradient ? codegen::PowKind::Gradient : codegen::PowKind::Point, n.n,
+                                "v" + std::to_string(n.a), defs);
         break;
       case Op::Neg:
       case Op::Sqrt:

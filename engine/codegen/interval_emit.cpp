@@ -146,7 +146,6 @@ class Emitter : public EmitterBase {
   static bool takes_powi(int) { return true; }  // i_powi takes any integer power
   Q powi(const Q& a, int n) {
     if (n == 1) return a;
-    if (n > 64 || n < -64) return emit("i_powi(" + a.var + ", " + std::to_string(n) + ")");  // repeated squaring
     return emit(pow_call(PowKind::Interval, n, a.var, defs));
   }
   // 4. The library op.

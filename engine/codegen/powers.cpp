@@ -1,10 +1,12 @@
 // Loop-free integer powers (see powers.h). Each helper is the library
-// function's loop unrolled: the same operations in the same order.
+// function's loop unrolled: the same operations in the same order, the
+// chain of products up to 64 and the repeated squaring past it.
 #include "codegen/powers.h"
 
 #include <cstdlib>
 #include <sstream>
 
+#include "ops/ops.h"
 #include "util/error.h"
 
 namespace beamcast::codegen {
@@ -36,6 +38,21 @@ std::string iv_chain(bool upward, int m, std::string& defs) {
   return name;
 }
 
+// iv_pow_large of shaders/lib/interval.glsl (m > 64): repeated squaring,
+// the bits of m from the lowest, each product rounded as the chain's.
+std::string iv_squaring(bool upward, int m, std::string& defs) {
+  const std::string name = std::string(upward ? "iv_pow_up_" : "iv_pow_dn_") + std::to_string(m);
+  const std::string r = upward ? "up(r * sq)" : "max(0.0, dn(r * sq))";
+  const std::string sq = upward ? "up(sq * sq)" : "max(0.0, dn(sq * sq))";
+  std::string body = "float " + name + "(float v) {\n  float r = 1.0, sq = v;\n";
+  for (int k = m; k > 0; k >>= 1) {
+    if (k & 1) body += "  r = " + r + ";\n";
+    if (k > 1) body += "  sq = " + sq + ";\n";
+  }
+  define(defs, name, body + "  return r;\n}\n");
+  return name;
+}
+
 // r = v, then r *= v: v^m by m - 1 products (u_pow of interval.glsl).
 std::string u_chain(int m, std::string& defs) {
   const std::string name = "u_pow_" + std::to_string(m);
@@ -50,11 +67,29 @@ std::string one_chain(int k, std::string& defs) {
   return name;
 }
 
+// r = 1.0, sq = v, then repeated squaring over the bits of k
+// (p_powi_large, g_powi_large); the last square, never used, is left out.
+std::string one_squaring(int k, std::string& defs) {
+  const std::string name = "bc_pow1sq_" + std::to_string(k);
+  std::string body = "float " + name + "(float v) {\n  float r = 1.0, sq = v;\n";
+  for (int j = k; j > 0; j >>= 1) {
+    if (j & 1) body += "  r = r * sq;\n";
+    if (j > 1) body += "  sq = sq * sq;\n";
+  }
+  define(defs, name, body + "  return r;\n}\n");
+  return name;
+}
+
 }  // namespace
 
 std::string pow_call(PowKind kind, int n, const std::string& arg, std::string& defs) {
+  // (-kMaxIntPower - 1: the derivative's power of x^-kMaxIntPower.)
+  if (n > kMaxIntPower || n < -kMaxIntPower - 1) throw Error(ErrorKind::Internal, "pow_call: |n| past kMaxIntPower");
   const int m = std::abs(n);
-  if (m > 64) throw Error(ErrorKind::Internal, "pow_call: |n| > 64 takes the library's repeated squaring");
+  // The forms whose error bounds grow with n take only n <= 64 (their
+  // callers decline larger powers).
+  if (m > 64 && kind != PowKind::Interval && kind != PowKind::Point && kind != PowKind::Gradient)
+    throw Error(ErrorKind::Internal, "pow_call: this form takes |n| <= 64");
   const std::string sn = suffix(n);
   std::ostringstream b;
   std::string name;
@@ -65,7 +100,8 @@ std::string pow_call(PowKind kind, int n, const std::string& arg, std::string& d
         b << "vec2 " << name << "(vec2 a) { return vec2(1.0); }\n";
         break;
       }
-      const std::string dn = iv_chain(false, m, defs), up = iv_chain(true, m, defs);
+      const std::string dn = m > 64 ? iv_squaring(false, m, defs) : iv_chain(false, m, defs);
+      const std::string up = m > 64 ? iv_squaring(true, m, defs) : iv_chain(true, m, defs);
       b << "vec2 " << name << "(vec2 a) {\n  vec2 r;\n";
       if (m % 2 == 0)
         b << "  float lo = (a.x <= 0.0 && a.y >= 0.0) ? 0.0 : min(abs(a.x), abs(a.y));\n"
@@ -96,17 +132,23 @@ std::string pow_call(PowKind kind, int n, const std::string& arg, std::string& d
       name = "u_mag_pow_" + sn;
       b << "float " << name << "(float m) {\n  float r = m;\n" << steps(m - 1, "r * m + IV_MAG_FLOOR") << "  return r;\n}\n";
       break;
-    case PowKind::Point: {  // p_powi
-      if (m == 0) throw Error(ErrorKind::Internal, "pow_call: p_powi of 0 takes p_powi_large");
+    case PowKind::Point: {  // p_powi; p_powi_large for n = 0 and |n| > 64
       name = "p_powi_" + sn;
-      const std::string p = one_chain(m, defs);
+      if (m == 0) {
+        b << "float " << name << "(float a) { return 1.0; }\n";
+        break;
+      }
+      const std::string p = m > 64 ? one_squaring(m, defs) : one_chain(m, defs);
       b << "float " << name << "(float a) { return " << (n < 0 ? "1.0 / " : "") << p << "(a); }\n";
       break;
     }
-    case PowKind::Gradient: {  // g_powi
-      if (m == 0) throw Error(ErrorKind::Internal, "pow_call: g_powi of 0 takes g_powi_large");
+    case PowKind::Gradient: {  // g_powi; g_powi_large for n = 0 and |n| > 64
       name = "g_powi_" + sn;
-      const std::string p = one_chain(m - 1, defs);
+      if (m == 0) {
+        b << "vec4 " << name << "(vec4 a) { return vec4(1.0, 0.0, 0.0, 0.0); }\n";
+        break;
+      }
+      const std::string p = m > 64 ? one_squaring(m - 1, defs) : one_chain(m - 1, defs);
       b << "vec4 " << name << "(vec4 a) {\n  float r = " << p << "(a.x);  // a^(|n|-1)\n";
       if (n > 0)
         b << "  return g_chain(a, r * a.x, float(" << n << ") * r);\n}\n";

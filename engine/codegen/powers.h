@@ -1,6 +1,7 @@
 // Loop-free integer powers for the generated evaluators.
 //
-// The op libraries (shaders/lib/*.glsl) compute x^n with a loop over n.
+// The op libraries (shaders/lib/*.glsl) compute x^n with a loop over n
+// (a chain of products up to 64, repeated squaring past it).
 // n is a constant at every call site, so the driver inlines each call and
 // unrolls its loop, but lavapipe's NIR passes cost far more per loop than
 // per instruction, and the loops grow with the formula: a few hundred
@@ -8,7 +9,9 @@
 // generator calls one straight-line helper per power it uses instead, each
 // the library function's own arithmetic in the same order (the same
 // results), defined once in the shader (a guard per helper) ahead of the
-// evaluator that first calls it.
+// evaluator that first calls it. Loops also cost at run time: lavapipe
+// ends a subgroup's loops after 65535 iterations in all (docs/spec.md §7),
+// so generated code holds none, whatever the power.
 #pragma once
 #include <string>
 
@@ -16,12 +19,12 @@ namespace beamcast::codegen {
 
 // The kinds of power the evaluators call (see shaders/lib/*.glsl).
 enum class PowKind {
-  Interval,   // i_powi(vec2 a, n): per-op rounded, any n with |n| <= 64
+  Interval,   // i_powi(vec2 a, n): per-op rounded, any n (|n| <= kMaxIntPower)
   Deferred,   // u_powi(vec2 a, n), 1 <= n <= 64 (deferred rounding)
   DeferredP,  // u_pow(float v, n), 1 <= n <= 64 (the point bound's arithmetic)
   MagPow,     // u_mag_pow(float m, n), 1 <= n <= 64
-  Point,      // p_powi(float a, n), 1 <= |n| <= 64
-  Gradient,   // g_powi(vec4 a, n), 1 <= |n| <= 64
+  Point,      // p_powi(float a, n), 1 <= |n| <= 64; p_powi_large otherwise
+  Gradient,   // g_powi(vec4 a, n), 1 <= |n| <= 64; g_powi_large otherwise
   Affine,     // af_powi(AF a, n), 0 <= n <= 64
 };
 

@@ -25,8 +25,8 @@ vec4 g_powi(vec4 a, int n) {
   float p = 1.0 / (r * a.x);  // a^n
   return g_chain(a, p, float(n) * p / a.x);
 }
-// n = 0 or |n| > 64 (the generator picks it: engine/codegen/glsl.cpp), by
-// repeated squaring: a^(|n|-1), then a^n.
+// n = 0 or |n| > 64, by repeated squaring: a^(|n|-1), then a^n (the
+// generated evaluators call these loops unrolled: engine/codegen/powers.h).
 vec4 g_powi_large(vec4 a, int n) {
   if (n == 0) return vec4(1.0, 0.0, 0.0, 0.0);
   float r = 1.0, sq = a.x;

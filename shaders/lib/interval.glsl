@@ -219,7 +219,8 @@ vec2 i_div(vec2 a, vec2 b) {
 //@section powi needs div
 // v^n for v >= 0, n >= 1, rounded down / up after every multiply (monotone
 // in v). Up to n = 64 by n - 1 products; beyond, by repeated squaring
-// (O(log n) products: any integer power is a power, docs/spec.md §2).
+// (O(log n) products: any integer power is a power, docs/spec.md §2). The
+// generated evaluators call these loops unrolled (engine/codegen/powers.h).
 float iv_pow_large(float v, int n, bool upward) {
   float r = 1.0, sq = v;
   for (; n > 0; n >>= 1) {
@@ -254,6 +255,12 @@ vec2 i_powi(vec2 a, int n) {
     r.y = a.y >= 0.0 ? iv_pow_up(a.y, m) : -iv_pow_dn(-a.y, m);
   }
   return n < 0 ? i_div(vec2(1.0), r) : r;
+}
+// i_powi(a, 2) without its loops, for the library code the generated
+// evaluators call (ig_tan, ig_atan), which holds no loop either.
+vec2 i_powi2(vec2 a) {
+  float lo = (a.x <= 0.0 && a.y >= 0.0) ? 0.0 : min(abs(a.x), abs(a.y)), hi = max(abs(a.x), abs(a.y));
+  return vec2(max(0.0, dn(lo * lo)), up(hi * hi));
 }
 
 //@section sqrt

@@ -68,10 +68,10 @@ IG ig_cos(IG a) { return ig_scale(a, i_cos(a.v), i_neg(i_sin(a.v))); }
 //@section tan needs tan powi add mul
 IG ig_tan(IG a) {
   vec2 t = i_tan(a.v);
-  return ig_scale(a, t, i_add(vec2(1.0), i_powi(t, 2)));
+  return ig_scale(a, t, i_add(vec2(1.0), i_powi2(t)));
 }
 //@section atan needs atan powi add div mul
-IG ig_atan(IG a) { return ig_scale(a, i_atan(a.v), i_div(vec2(1.0), i_add(vec2(1.0), i_powi(a.v, 2)))); }
+IG ig_atan(IG a) { return ig_scale(a, i_atan(a.v), i_div(vec2(1.0), i_add(vec2(1.0), i_powi2(a.v)))); }
 //@section abs needs abs mul
 IG ig_abs(IG a) {
   vec2 sgn = a.v.x > 0.0 ? vec2(1.0) : a.v.y < 0.0 ? vec2(-1.0) : vec2(-1.0, 1.0);

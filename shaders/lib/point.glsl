@@ -22,7 +22,8 @@ float p_powi(float a, int n) {
   for (int i = 0; i < abs(n); ++i) r *= a;
   return n < 0 ? 1.0 / r : r;
 }
-// |n| > 64 (the generator picks it: engine/codegen/glsl.cpp), by repeated squaring.
+// n = 0 or |n| > 64, by repeated squaring (the generated evaluators call
+// these loops unrolled: engine/codegen/powers.h).
 float p_powi_large(float a, int n) {
   float r = 1.0;
   for (int m = abs(n); m > 0; m >>= 1) {
