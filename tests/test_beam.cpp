@@ -461,6 +461,34 @@ TEST(BeamLoopAllowance, EvaluatorLoopsNeverTurnUndecidedIntoMisses) {
   test::expect_no_validation();
 }
 
+// Powers past 64, up to 2^30, are straight-line repeated squaring too
+// (engine/codegen/powers.h): a loop the compiler kept would spend the
+// device's limit at every node, as x^64's chain did above. (lavapipe
+// unrolls loops of a few trips, as the library's squarings' at most 31, so
+// the shape itself is Codegen.PassesReachNoLoopOutsideTheirOwn's to check;
+// this is the render.) At the knob's small and large budgets no pixel the
+// reference hits is missed. Terms below 3e-19 in the box, as above: the
+// large powers of a base within 0.75.
+TEST(BeamLoopAllowance, PowersPast64NeverTurnUndecidedIntoMisses) {
+  Scene s = far_sphere_expanded(16);
+  s.formula += " + 1e-30*(x - 1000)^65 + 1e-30*(0.5*(y - 1000))^1000 + 1e-30*(0.5*(z - 1000))^1073741823 + "
+               "1e-30*(0.5*(x - 1000))^1073741822";
+  Frame ref = far_sphere_reference(s);
+  for (Method m : {Method::Ray, Method::Beam})
+    for (uint32_t budget : {1u << 14, 1u << 24}) {
+      RenderOptions ro;
+      ro.method = m;
+      ro.budget = budget;
+      RenderResult r = Renderer(test::device(), s, ro).render(s);
+      Metrics mt = compare(r.frame, ref);
+      SCOPED_TRACE(std::string(method_name(m)) + " at budget " + std::to_string(budget));
+      EXPECT_GT(r.stats.undecided, 0u);
+      EXPECT_GT(mt.reference_hits, 0u);
+      EXPECT_EQ(mt.missed, 0u) << to_json(mt);
+    }
+  test::expect_no_validation();
+}
+
 // Which pixels share a subgroup depends on the order the queues fill in,
 // which depends on thread timing; once a subgroup's searches ran past the
 // loop limit, the frame did too (at 256^2 shading's refilling search runs
