@@ -438,27 +438,36 @@ TEST(BeamLoopAllowance, BeamUndecidedBeyondTheLoopLimitIsNeverAMiss) {
   expect_undecided_drawn_as_hits(Method::Beam);
 }
 
+// Ray and beam at each budget (0: the default) leave undecided pixels and
+// miss none that the reference hits.
+void expect_undecided_never_missed(const Scene& s, std::initializer_list<uint32_t> budgets) {
+  Frame ref = far_sphere_reference(s);
+  for (Method m : {Method::Ray, Method::Beam})
+    for (uint32_t budget : budgets) {
+      RenderOptions ro;
+      ro.method = m;
+      if (budget) ro.budget = budget;
+      RenderResult r = Renderer(test::device(), s, ro).render(s);
+      Metrics mt = compare(r.frame, ref);
+      SCOPED_TRACE(std::string(method_name(m)) + " at budget " + std::to_string(budget));
+      EXPECT_GT(r.stats.undecided, 0u);
+      EXPECT_GT(mt.reference_hits, 0u);
+      EXPECT_EQ(mt.missed, 0u) << to_json(mt);
+    }
+  test::expect_no_validation();
+}
+
 // Loops the passes do not count: an evaluator's that the compiler keeps
-// (lavapipe unrolls x^33's product loop, not x^64's) spend the device's
-// limit at every node, so the counted caps alone let a search be cut and
-// read as "no root" (the ray method drew this frame empty, 0 undecided, at
-// the default budget). A term too small to move the surface (below 2e-19
-// in the box) adds such a loop to the expanded far sphere.
+// spend the device's limit at every node, so the counted caps alone let a
+// search be cut and read as "no root". x^64 was such a loop while powers
+// called the library's (lavapipe unrolled x^33's, not x^64's: the ray
+// method drew this frame empty, 0 undecided); generated powers are now
+// straight-line code, and this keeps the render checked. The term is too
+// small to move the surface (below 2e-19 in the box).
 TEST(BeamLoopAllowance, EvaluatorLoopsNeverTurnUndecidedIntoMisses) {
   Scene s = far_sphere_expanded(16);
   s.formula += " + 1e-30*(x - 1000)^64";
-  Frame ref = far_sphere_reference(s);
-  for (Method m : {Method::Ray, Method::Beam}) {
-    RenderOptions ro;
-    ro.method = m;
-    RenderResult r = Renderer(test::device(), s, ro).render(s);
-    Metrics mt = compare(r.frame, ref);
-    SCOPED_TRACE(method_name(m));
-    EXPECT_GT(r.stats.undecided, 0u);
-    EXPECT_GT(mt.reference_hits, 0u);
-    EXPECT_EQ(mt.missed, 0u) << to_json(mt);
-  }
-  test::expect_no_validation();
+  expect_undecided_never_missed(s, {0u});
 }
 
 // Powers past 64, up to 2^30, are straight-line repeated squaring too
@@ -473,20 +482,7 @@ TEST(BeamLoopAllowance, PowersPast64NeverTurnUndecidedIntoMisses) {
   Scene s = far_sphere_expanded(16);
   s.formula += " + 1e-30*(x - 1000)^65 + 1e-30*(0.5*(y - 1000))^1000 + 1e-30*(0.5*(z - 1000))^1073741823 + "
                "1e-30*(0.5*(x - 1000))^1073741822";
-  Frame ref = far_sphere_reference(s);
-  for (Method m : {Method::Ray, Method::Beam})
-    for (uint32_t budget : {1u << 14, 1u << 24}) {
-      RenderOptions ro;
-      ro.method = m;
-      ro.budget = budget;
-      RenderResult r = Renderer(test::device(), s, ro).render(s);
-      Metrics mt = compare(r.frame, ref);
-      SCOPED_TRACE(std::string(method_name(m)) + " at budget " + std::to_string(budget));
-      EXPECT_GT(r.stats.undecided, 0u);
-      EXPECT_GT(mt.reference_hits, 0u);
-      EXPECT_EQ(mt.missed, 0u) << to_json(mt);
-    }
-  test::expect_no_validation();
+  expect_undecided_never_missed(s, {1u << 14, 1u << 24});
 }
 
 // Which pixels share a subgroup depends on the order the queues fill in,
