@@ -211,9 +211,8 @@ void apply_knob_flags(const Args& a, RenderSettings& rs) {
 
 std::set<std::string> render_flags() {
   std::set<std::string> flags{"-o",       "--exr",  "--stats", "--width", "--height", "--bpp",
-                              "--method", "--expr", "--widen", "--form",  "--device",
+                              "--method", "--expr", "--model", "--widen", "--form", "--device",
                               "--out-dir", "--exr-dir", "--stats-dir"};
-  flags.insert("--model");
   for (const KnobInfo& k : kKnobs)
     if (!k.flag.empty()) flags.insert(std::string(k.flag));
   return flags;

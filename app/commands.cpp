@@ -69,14 +69,16 @@ static RenderOutputs render_outputs(const Args& a, const std::string& name) {
 // The outputs' paths, each checked before the render, each named by its
 // flag in messages, and none of them the scene file.
 static void check_render_outputs(const Args& a, const RenderOutputs& o, const std::string& scene_file) {
-  auto label = [&](const char* file_flag, const char* dir_flag) { return a.get(file_flag) ? file_flag : dir_flag; };
-  std::vector<std::pair<std::string, std::string>> outs{{a.get("-o") || a.get("--out-dir") ? label("-o", "--out-dir") : "the image", o.png}};
-  if (o.exr) outs.emplace_back(label("--exr", "--exr-dir"), *o.exr);
-  if (o.stats) outs.emplace_back(label("--stats", "--stats-dir"), *o.stats);
+  auto named = [&](const char* file_flag, const char* dir_flag, const char* otherwise) -> std::string {
+    return a.get(file_flag) ? file_flag : a.get(dir_flag) ? dir_flag : otherwise;
+  };
+  std::vector<std::pair<std::string, std::string>> outs{{named("-o", "--out-dir", "the image"), o.png}};
+  if (o.exr) outs.emplace_back(named("--exr", "--exr-dir", "the EXR"), *o.exr);
+  if (o.stats) outs.emplace_back(named("--stats", "--stats-dir", "the statistics"), *o.stats);
   for (const auto& [flag, path] : outs) check_output_path(path);
-  check_distinct_files(outs, scene_file.empty() ? std::vector<std::pair<std::string, std::string>>{}
-                                                : std::vector<std::pair<std::string, std::string>>{
-                                                      {"the scene file", scene_file}});
+  std::vector<std::pair<std::string, std::string>> ins;
+  if (!scene_file.empty()) ins.emplace_back("the scene file", scene_file);
+  check_distinct_files(outs, ins);
 }
 
 // All of them staged, then renamed together: a failure (a full disk while
