@@ -20,7 +20,7 @@ struct Node {
 };
 
 struct Expr {
-  std::vector<Node> nodes;  // topological: arguments before users
+  std::vector<Node> nodes;  // topological: arguments before users; all reached from root (the readers prune)
   int root = -1;
   std::string formula;
 

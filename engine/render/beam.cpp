@@ -35,20 +35,6 @@
 namespace beamcast {
 
 namespace {
-// The nodes the root reaches (the node order is an evaluation order).
-size_t live_nodes(const Expr& e) {
-  std::vector<char> live(e.nodes.size(), 0);
-  size_t n = 0;
-  if (e.root >= 0) live[e.root] = 1;
-  for (size_t i = e.nodes.size(); i-- > 0;) {
-    if (!live[i]) continue;
-    ++n;
-    if (e.nodes[i].a >= 0) live[e.nodes[i].a] = 1;
-    if (e.nodes[i].b >= 0) live[e.nodes[i].b] = 1;
-  }
-  return n;
-}
-
 constexpr VkDescriptorType kU = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, kS = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 
 // The cast, probe and shading passes share one binding table (types.h's kBeamBind*).
@@ -108,7 +94,7 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   // linearly in its size (docs/platform.md), and carried by three
   // pipelines; for the min/max of CSG models its hull of the gradients
   // tightens little.
-  mean_value_ = !affine_ && live_nodes(e) <= kMeanValueMaxNodes;
+  mean_value_ = !affine_ && e.nodes.size() <= kMeanValueMaxNodes;
   const std::vector<CastForm> forms = affine_        ? std::vector<CastForm>{CastForm::Affine}
                                       : mean_value_ ? std::vector<CastForm>{CastForm::Natural, CastForm::MeanValue}
                                                     : std::vector<CastForm>{CastForm::Natural};
