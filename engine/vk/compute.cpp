@@ -176,15 +176,6 @@ void run_parallel(size_t n, const std::function<void(size_t)>& body, unsigned th
     if (e) std::rethrow_exception(e);
 }
 
-std::vector<std::unique_ptr<Kernel>> create_kernels(const Context& ctx, const std::vector<KernelSpec>& specs) {
-  std::vector<std::unique_ptr<Kernel>> out(specs.size());
-  run_parallel(specs.size(), [&](size_t i) {
-    const KernelSpec& s = specs[i];
-    out[i] = std::make_unique<Kernel>(ctx, s.spirv, s.bindings, s.name, s.push_bytes);
-  });
-  return out;
-}
-
 // --- Recorder -----------------------------------------------------------------
 
 Recorder::Recorder(const Context& ctx) : ctx_(ctx) {

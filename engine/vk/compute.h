@@ -62,22 +62,9 @@ class Kernel {
   VkDescriptorSet set_ = VK_NULL_HANDLE;  // freed with pool_
 };
 
-// What one Kernel is made from (the constructor's arguments).
-struct KernelSpec {
-  std::vector<uint32_t> spirv;
-  std::vector<VkDescriptorType> bindings;
-  std::string name;
-  uint32_t push_bytes = 0;
-};
-
 // Runs body(0) .. body(n-1) on up to `threads` threads (0: one per core),
 // each index once; rethrows the first exception (by index) after all ran.
 void run_parallel(size_t n, const std::function<void(size_t)>& body, unsigned threads = 0);
-
-// Creates the kernels of `specs` in parallel on the available cores
-// (vkCreateComputePipelines may be called from several threads, and the
-// context's pipeline cache is internally synchronised), in `specs`' order.
-std::vector<std::unique_ptr<Kernel>> create_kernels(const Context& ctx, const std::vector<KernelSpec>& specs);
 
 struct PassTime {
   std::string name;
