@@ -29,35 +29,43 @@ void define(std::string& defs, const std::string& name, const std::string& body)
   defs += "#ifndef " + guard + "\n#define " + guard + "\n" + body + "#endif\n";
 }
 
-// iv_pow_dn / iv_pow_up of shaders/lib/interval.glsl for m <= 64.
-std::string iv_chain(bool upward, int m, std::string& defs) {
-  const std::string name = std::string(upward ? "iv_pow_up_" : "iv_pow_dn_") + std::to_string(m);
-  define(defs, name,
-         "float " + name + "(float v) {\n  float r = v;\n" +
-             steps(m - 1, upward ? "up(r * v)" : "max(0.0, dn(r * v))") + "  return r;\n}\n");
+// How each product of a power is rounded: not at all (the deferred forms
+// and the point evaluators), or outward per product (the interval form).
+enum class Rounding { None, Down, Up };
+
+std::string rounded(Rounding rnd, const std::string& product) {
+  if (rnd == Rounding::Up) return "up(" + product + ")";
+  if (rnd == Rounding::Down) return "max(0.0, dn(" + product + "))";
+  return product;
+}
+
+// r = v, then r *= v: v^m by m - 1 products (iv_pow_dn / iv_pow_up and
+// u_pow of shaders/lib/interval.glsl).
+std::string chain(const std::string& name, int m, Rounding rnd, std::string& defs) {
+  define(defs, name, "float " + name + "(float v) {\n  float r = v;\n" + steps(m - 1, rounded(rnd, "r * v")) +
+                         "  return r;\n}\n");
   return name;
 }
 
-// iv_pow_large of shaders/lib/interval.glsl (m > 64): repeated squaring,
-// the bits of m from the lowest, each product rounded as the chain's.
-std::string iv_squaring(bool upward, int m, std::string& defs) {
-  const std::string name = std::string(upward ? "iv_pow_up_" : "iv_pow_dn_") + std::to_string(m);
-  const std::string r = upward ? "up(r * sq)" : "max(0.0, dn(r * sq))";
-  const std::string sq = upward ? "up(sq * sq)" : "max(0.0, dn(sq * sq))";
+// r = 1.0, sq = v, then repeated squaring over the bits of m from the
+// lowest (iv_pow_large, p_powi_large, g_powi_large); the last square,
+// never used, is left out.
+std::string squaring(const std::string& name, int m, Rounding rnd, std::string& defs) {
   std::string body = "float " + name + "(float v) {\n  float r = 1.0, sq = v;\n";
   for (int k = m; k > 0; k >>= 1) {
-    if (k & 1) body += "  r = " + r + ";\n";
-    if (k > 1) body += "  sq = " + sq + ";\n";
+    if (k & 1) body += "  r = " + rounded(rnd, "r * sq") + ";\n";
+    if (k > 1) body += "  sq = " + rounded(rnd, "sq * sq") + ";\n";
   }
   define(defs, name, body + "  return r;\n}\n");
   return name;
 }
 
-// r = v, then r *= v: v^m by m - 1 products (u_pow of interval.glsl).
-std::string u_chain(int m, std::string& defs) {
-  const std::string name = "u_pow_" + std::to_string(m);
-  define(defs, name, "float " + name + "(float v) {\n  float r = v;\n" + steps(m - 1, "r * v") + "  return r;\n}\n");
-  return name;
+// The interval form's bound of v^m for v >= 0, rounded down or up: the
+// chain up to 64, repeated squaring past it.
+std::string iv_pow(bool upward, int m, std::string& defs) {
+  const std::string name = std::string(upward ? "iv_pow_up_" : "iv_pow_dn_") + std::to_string(m);
+  const Rounding rnd = upward ? Rounding::Up : Rounding::Down;
+  return m > 64 ? squaring(name, m, rnd, defs) : chain(name, m, rnd, defs);
 }
 
 // r = 1.0, then r *= v, k times (p_powi, g_powi, af_pow_f).
@@ -67,17 +75,10 @@ std::string one_chain(int k, std::string& defs) {
   return name;
 }
 
-// r = 1.0, sq = v, then repeated squaring over the bits of k
-// (p_powi_large, g_powi_large); the last square, never used, is left out.
-std::string one_squaring(int k, std::string& defs) {
-  const std::string name = "bc_pow1sq_" + std::to_string(k);
-  std::string body = "float " + name + "(float v) {\n  float r = 1.0, sq = v;\n";
-  for (int j = k; j > 0; j >>= 1) {
-    if (j & 1) body += "  r = r * sq;\n";
-    if (j > 1) body += "  sq = sq * sq;\n";
-  }
-  define(defs, name, body + "  return r;\n}\n");
-  return name;
+// 1.0 * v^k: the chain, or repeated squaring where the library's power
+// (of |n| > 64) squares.
+std::string one_pow(int k, bool by_squaring, std::string& defs) {
+  return by_squaring ? squaring("bc_pow1sq_" + std::to_string(k), k, Rounding::None, defs) : one_chain(k, defs);
 }
 
 }  // namespace
@@ -100,8 +101,7 @@ std::string pow_call(PowKind kind, int n, const std::string& arg, std::string& d
         b << "vec2 " << name << "(vec2 a) { return vec2(1.0); }\n";
         break;
       }
-      const std::string dn = m > 64 ? iv_squaring(false, m, defs) : iv_chain(false, m, defs);
-      const std::string up = m > 64 ? iv_squaring(true, m, defs) : iv_chain(true, m, defs);
+      const std::string dn = iv_pow(false, m, defs), up = iv_pow(true, m, defs);
       b << "vec2 " << name << "(vec2 a) {\n  vec2 r;\n";
       if (m % 2 == 0)
         b << "  float lo = (a.x <= 0.0 && a.y >= 0.0) ? 0.0 : min(abs(a.x), abs(a.y));\n"
@@ -115,7 +115,7 @@ std::string pow_call(PowKind kind, int n, const std::string& arg, std::string& d
     case PowKind::Deferred: {  // u_powi
       if (n < 1) throw Error(ErrorKind::Internal, "pow_call: u_powi takes n >= 1");
       name = "u_powi_" + sn;
-      const std::string p = u_chain(m, defs);
+      const std::string p = chain("u_pow_" + std::to_string(m), m, Rounding::None, defs);
       b << "vec2 " << name << "(vec2 a) {\n";
       if (m % 2 == 1)
         b << "  return vec2(" << p << "(a.x), " << p << "(a.y));\n}\n";
@@ -126,7 +126,7 @@ std::string pow_call(PowKind kind, int n, const std::string& arg, std::string& d
     }
     case PowKind::DeferredP:
       if (n < 1) throw Error(ErrorKind::Internal, "pow_call: u_pow takes n >= 1");
-      return u_chain(m, defs) + "(" + arg + ")";
+      return chain("u_pow_" + std::to_string(m), m, Rounding::None, defs) + "(" + arg + ")";
     case PowKind::MagPow:
       if (n < 1) throw Error(ErrorKind::Internal, "pow_call: u_mag_pow takes n >= 1");
       name = "u_mag_pow_" + sn;
@@ -138,7 +138,7 @@ std::string pow_call(PowKind kind, int n, const std::string& arg, std::string& d
         b << "float " << name << "(float a) { return 1.0; }\n";
         break;
       }
-      const std::string p = m > 64 ? one_squaring(m, defs) : one_chain(m, defs);
+      const std::string p = one_pow(m, m > 64, defs);
       b << "float " << name << "(float a) { return " << (n < 0 ? "1.0 / " : "") << p << "(a); }\n";
       break;
     }
@@ -148,7 +148,7 @@ std::string pow_call(PowKind kind, int n, const std::string& arg, std::string& d
         b << "vec4 " << name << "(vec4 a) { return vec4(1.0, 0.0, 0.0, 0.0); }\n";
         break;
       }
-      const std::string p = m > 64 ? one_squaring(m - 1, defs) : one_chain(m - 1, defs);
+      const std::string p = one_pow(m - 1, m > 64, defs);
       b << "vec4 " << name << "(vec4 a) {\n  float r = " << p << "(a.x);  // a^(|n|-1)\n";
       if (n > 0)
         b << "  return g_chain(a, r * a.x, float(" << n << ") * r);\n}\n";
