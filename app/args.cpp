@@ -244,6 +244,9 @@ RenderCommandLine parse_render_command_line(int argc, char** argv, const SceneLo
                         (pos.size() == 1 ? pos[0] + " is a folder, a batch of scenes" : std::string("a batch renders several scenes")) +
                         ": use --out-dir, --exr-dir and --stats-dir");
     c.batch = expand_scene_inputs(pos);
+    // The flags once, on the built-in scene: a bad flag is one usage error
+    // before any scene is read, not a failure of every scene in turn.
+    (void)render_scene(a.with_positional({}), load, read_model);
   } else {
     c.scene = render_scene(a, load, read_model);
   }

@@ -164,6 +164,25 @@ TEST_F(CliBatch, GoesOnPastAFailedScene) {
   EXPECT_FALSE(fs::exists(dir_ / "o" / "b_broken.png"));
 }
 
+// A bad flag is the command's fault, not a scene's: it is a usage error
+// said once, before any scene is read or rendered, not one failure per scene.
+TEST_F(CliBatch, ABadFlagIsOneUsageErrorUpFront) {
+  write("s/a_sphere.toml", kSphere);
+  write("s/b_torus.toml", kTorus);
+  for (std::vector<std::string> bad : {std::vector<std::string>{"--method", "foo"}, {"--bpp", "3"}, {"--width", "0"}}) {
+    SCOPED_TRACE(bad[0]);
+    std::vector<std::string> args = {"render", "s", "--out-dir", "o"};
+    args.insert(args.end(), bad.begin(), bad.end());
+    test::CliOutcome r = run(args);
+    EXPECT_EQ(r.code, 2) << r.describe();
+    size_t first = r.err.find(bad[0]);
+    ASSERT_NE(first, std::string::npos) << r.describe();
+    EXPECT_EQ(r.err.find(bad[0], first + 1), std::string::npos) << "said more than once: " << r.describe();
+    EXPECT_FALSE(contains(r.err, "a_sphere.toml")) << r.describe();
+    EXPECT_FALSE(fs::exists(dir_ / "o"));
+  }
+}
+
 // The dynamic loader's record of the files it opens (LD_DEBUG=files, on
 // stderr): `devices` and `eval` never open the image module or OpenImageIO;
 // a render, which writes a PNG, does (so the check can see a load at all).
