@@ -146,7 +146,7 @@ Suite make_suite(const std::string& name, const std::string& dir) {
     s.bpps = {1};
     s.settings = {beam(1, true), ray(16, true), sample(256, true)};
   } else {
-    throw Error(ErrorKind::Usage, "--suite: unknown suite '" + name + "' (known: methods, tiles, quick, gallery, full, stress, tiny)");
+    throw Error(ErrorKind::Usage, "--suite: unknown suite '" + name + "' (known: methods, tiles, quick, gallery, full, stress, tiny, models)");
   }
   return s;
 }
@@ -218,12 +218,6 @@ std::string row_json(const Row& r) {
   while (!m.empty() && (m.back() == '\n' || m.back() == ' ')) m.pop_back();
   os << "], \"metrics\": " << m << "}";
   return os.str();
-}
-
-std::string python() {
-  // Debian's matplotlib lives in the system Python; a pyenv or venv python3
-  // earlier on PATH may lack it.
-  return std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
 }
 
 }  // namespace
@@ -389,22 +383,8 @@ int cmd_bench_accuracy(int argc, char** argv) {
   write_text_files({{json_path, js.str()}, {out + "/" + suite.name + ".csv", csv.str()}});
   std::printf("wrote %s and .csv\n", json_path.c_str());
 
-  std::fflush(stdout);  // before the script's own output
   if (a.has("--no-charts")) return 0;
-  const std::string script = a.get("--charts").value_or("bench/charts.py");
-  if (!std::filesystem::exists(script)) {
-    std::printf("charts skipped: %s not found (run from the repository root, or pass --charts)\n", script.c_str());
-    return 0;
-  }
-  const std::string py = python();
-  if (std::system((py + " -c 'import matplotlib' 2>/dev/null").c_str()) != 0) {
-    std::printf("charts skipped: %s has no matplotlib (apt install python3-matplotlib)\n", py.c_str());
-    return 0;
-  }
-  std::string cmd = py + " '" + script + "' '" + json_path + "'";
-  if (auto md = a.get("--results-md")) cmd += " --results-md '" + *md + "'";
-  if (std::system(cmd.c_str()) != 0) throw Error(ErrorKind::Io, "chart script failed: " + cmd);
-  return 0;
+  return draw_charts(a.get("--charts").value_or("bench/charts.py"), json_path, a.get("--results-md"));
 }
 
 }  // namespace beamcast::app

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 
 #include "util/atomic_file.h"
 #include "util/error.h"
@@ -47,6 +48,25 @@ void write_text_files(const std::vector<std::pair<std::string, std::string>>& fi
   OutputFiles set;
   for (const auto& [path, text] : files) set.stage(path, text);
   set.commit();
+}
+
+int draw_charts(const std::string& script, const std::string& json_path, const std::optional<std::string>& results_md) {
+  std::fflush(stdout);  // before the script's own output
+  if (!std::filesystem::exists(script)) {
+    std::printf("charts skipped: %s not found (run from the repository root, or pass --charts)\n", script.c_str());
+    return 0;
+  }
+  // Debian's matplotlib lives in the system Python; a pyenv or venv python3
+  // earlier on PATH may lack it.
+  const std::string py = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  if (std::system((py + " -c 'import matplotlib' 2>/dev/null").c_str()) != 0) {
+    std::printf("charts skipped: %s has no matplotlib (apt install python3-matplotlib)\n", py.c_str());
+    return 0;
+  }
+  std::string cmd = py + " '" + script + "' '" + json_path + "'";
+  if (results_md) cmd += " --results-md '" + *results_md + "'";
+  if (std::system(cmd.c_str()) != 0) throw Error(ErrorKind::Io, "chart script failed: " + cmd);
+  return 0;
 }
 
 }  // namespace beamcast::app

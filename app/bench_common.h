@@ -3,6 +3,7 @@
 // cache was off (so first-compile costs are honest).
 #pragma once
 #include <chrono>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -20,5 +21,12 @@ std::string run_metadata_json(const vk::Context& ctx);
 void write_text_file(const std::string& path, const std::string& text);
 // Several files (path, text), replaced together: none is if one fails.
 void write_text_files(const std::vector<std::pair<std::string, std::string>>& files);
+// Runs bench/charts.py (`script`) on a suite's JSON when Debian's matplotlib
+// is there (else says why not and returns 0), with --results-md if given;
+// throws Error(Io) if the script fails.
+int draw_charts(const std::string& script, const std::string& json_path, const std::optional<std::string>& results_md);
+
+// `beamcast bench --suite models` (app/bench_models.cpp).
+int cmd_bench_models(int argc, char** argv);
 
 }  // namespace beamcast::app

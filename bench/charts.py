@@ -19,6 +19,12 @@ DOCS_CHARTS are copied as PNG into charts/ beside it and shown there, the
 others are named with the folder they are drawn into (bench/results/ is not
 tracked; `make results` draws them). The stress suite's report says per
 method which cases it fails and why.
+
+The models suite (app/bench_models.cpp) draws models_time (per model: time
+against image size, beamcast beside the peers) and models_report.md; with
+--results-md it replaces only the models section of that page (between the
+MODELS_* markers, appended if absent), and the other suites keep that section
+when they rewrite the page: one page holds both.
 """
 import argparse
 import json
@@ -49,6 +55,10 @@ ERROR_AXES = [
     ("normal_error_p99_deg", "normal error p99 (degrees)", "log"),
     ("temporal_instability", "temporal instability (fraction)", "symlog"),
 ]
+
+
+# Where the models suite's section of docs/results.md begins (bench/charts_models.py).
+MODELS_BEGIN = "<!-- models section: begin (kept when other suites rewrite this page) -->"
 
 
 def num(v):
@@ -440,6 +450,9 @@ def main():
     out = a.out or base
     os.makedirs(out, exist_ok=True)
     rows, suite = data["results"], data["suite"]
+    if suite == "models":
+        import charts_models  # noqa: E402 (bench/charts_models.py, beside this file)
+        return charts_models.models_main(data, out, a.results_md)
     charts = []
     for s in sorted({r["scene"] for r in rows}):
         p = pareto_chart(rows, s, out, suite)
@@ -462,8 +475,12 @@ def main():
         os.makedirs(d, exist_ok=True)
         listed_in = os.path.relpath(out)
         listed_in = (os.path.abspath(out) if listed_in.startswith("..") else listed_in).replace(os.sep, "/") + "/"
+        page = report(data, docs_copies(charts, suite, d), d, listed_in)
+        old = open(a.results_md).read() if os.path.exists(a.results_md) else ""
+        if MODELS_BEGIN in old:  # the models suite's section (bench/charts_models.py) stays
+            page = page.rstrip("\n") + "\n\n" + old[old.index(MODELS_BEGIN):]
         with open(a.results_md, "w") as f:
-            f.write(report(data, docs_copies(charts, suite, d), d, listed_in))
+            f.write(page)
         print("wrote %s and its charts in %s" % (a.results_md, os.path.join(d, "charts")))
     return 0
 
