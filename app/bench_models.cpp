@@ -2,10 +2,12 @@
 // fidget's tapes in models/) at 512^2 and 1024^2, beamcast beside the peers
 // of ../shared/peers/ (fidget's JIT, libfive) in the same run.
 //
-// Every measurement is a process of its own, one (renderer, model, size):
-// beamcast runs itself as a worker (`--worker SCENE`), so that each gets a
-// time limit (a model whose compile does not end is stopped, not waited on)
-// and its own peak resident memory (wait4), the same figure the peers get.
+// Every measurement is a process of its own: beamcast runs itself as a
+// worker (`--worker SCENE`) per model and round, rendering every size after
+// one compile; a peer runs per model, size and round. So each gets a time
+// limit (a model whose compile does not end is stopped, not waited on) and
+// its own peak resident memory (wait4): for beamcast that of the process
+// that rendered every size, the same on each size's row.
 // Rounds: every (model, size) is measured by each renderer in turn, the order
 // reversed every other round, so the shared machine's slow and fast spells
 // fall on all of them alike; the summary gives medians over rounds and the
@@ -102,46 +104,54 @@ std::string joined(const std::vector<T>& v, const char* sep) {
   return os.str();
 }
 
-// ---- the worker: one model at one size, in a process of its own ----------
+// ---- the worker: one model at every size, in a process of its own --------
 
+// One Renderer for every size (a frame's size is not compiled in), so the
+// model's compile, seconds for the big ones, is paid once a process.
 int run_worker(const Args& a) {
   Scene s = load_scene(*a.get("--worker"));
-  const int size = a.get_int("--width", 512, 1, kMaxImageSide), frames = a.get_int("--frames", 5, 1, 100);
-  s.image.width = s.image.height = size;
+  const int frames = a.get_int("--frames", 5, 1, 100);
+  std::vector<int> sizes;
+  for (const std::string& v : split(a.get("--sizes").value_or("512"))) sizes.push_back(std::stoi(v));
+  s.image.width = s.image.height = sizes.front();
   s.image.beams_per_pixel = 1;
   const size_t nodes = parse(s.formula, s.params).nodes.size();
   const std::unique_ptr<vk::Context> device = open_device(a.get("--device").value_or(""), false);
   auto t0 = std::chrono::steady_clock::now();
   Renderer r(*device, s, {});
   const double compile_ms = ms_since(t0);
-  RenderResult first = r.render(s);  // its device time still pays lavapipe's lazy compile at the first dispatch
-  std::vector<RenderResult> runs;
-  for (int i = 0; i < frames; ++i) runs.push_back(r.render(s));
-  std::vector<double> wall, dev;
-  for (const auto& x : runs) wall.push_back(x.stats.wall_ms), dev.push_back(x.stats.device_ms);
-  std::sort(runs.begin(), runs.end(),
-            [](const RenderResult& x, const RenderResult& y) { return x.stats.device_ms < y.stats.device_ms; });
-  const RenderResult& med = runs[runs.size() / 2];
-  const RenderStats& m = med.stats;
-  const double px = static_cast<double>(size) * size;
-  // Evaluated ops per interval evaluation, per grid: the whole model at
-  // every one, there being no per-beam pruning yet; named so that pruning
-  // can fill in what its beams evaluate.
-  std::vector<double> ops_per_eval;
-  for (uint64_t e : m.interval_evals_per_level) ops_per_eval.push_back(e ? static_cast<double>(nodes) : 0.0);
-  uint64_t hits = 0;
-  for (size_t k = 0; k < px; ++k) hits += med.frame.rgba[4 * k + 3] > 0.0f;
-  std::ostringstream os;
-  os.precision(9);
-  os << "nodes " << nodes << "\ncompile_ms " << compile_ms << "\nfirst_frame_ms " << first.stats.wall_ms
-     << "\nframe_ms " << m.device_ms << "\nwall_ms " << median(wall) << "\nframes_ms " << joined(dev, ";")
-     << "\ninterval_evals_per_px " << m.interval_evals / px << "\nmean_value_evals_per_px "
-     << m.mean_value_evals / px << "\npoint_evals_per_px " << m.point_evals / px << "\ninterval_evals_by_level "
-     << joined(m.interval_evals_per_level, ";") << "\nbeams_by_level " << joined(m.beams_per_level, ";")
-     << "\nops_per_eval_by_level " << joined(ops_per_eval, ";") << "\npool_used 0\ndevice_memory_mb "
-     << m.device_memory_bytes / 1048576.0 << "\nundecided " << m.undecided << "\ncovered_px " << hits << "\n";
-  write_text_file(*a.get("--out"), os.str());
-  if (auto img = a.get("--image")) write_color_image(med.frame, *img);
+  const std::string prefix = *a.get("--out");
+  for (int size : sizes) {
+    s.image.width = s.image.height = size;
+    RenderResult first = r.render(s);  // at the first size its device time still pays lavapipe's lazy compile
+    std::vector<RenderResult> runs;
+    for (int i = 0; i < frames; ++i) runs.push_back(r.render(s));
+    std::vector<double> wall, dev;
+    for (const auto& x : runs) wall.push_back(x.stats.wall_ms), dev.push_back(x.stats.device_ms);
+    std::sort(runs.begin(), runs.end(),
+              [](const RenderResult& x, const RenderResult& y) { return x.stats.device_ms < y.stats.device_ms; });
+    const RenderResult& med = runs[runs.size() / 2];
+    const RenderStats& m = med.stats;
+    const double px = static_cast<double>(size) * size;
+    // Evaluated ops per interval evaluation, per grid: the whole model at
+    // every one, there being no per-beam pruning yet; named so that pruning
+    // can fill in what its beams evaluate.
+    std::vector<double> ops_per_eval;
+    for (uint64_t e : m.interval_evals_per_level) ops_per_eval.push_back(e ? static_cast<double>(nodes) : 0.0);
+    uint64_t hits = 0;
+    for (size_t k = 0; k < px; ++k) hits += med.frame.rgba[4 * k + 3] > 0.0f;
+    std::ostringstream os;
+    os.precision(9);
+    os << "nodes " << nodes << "\ncompile_ms " << compile_ms << "\nfirst_frame_ms " << first.stats.wall_ms
+       << "\nframe_ms " << m.device_ms << "\nwall_ms " << median(wall) << "\nframes_ms " << joined(dev, ";")
+       << "\ninterval_evals_per_px " << m.interval_evals / px << "\nmean_value_evals_per_px "
+       << m.mean_value_evals / px << "\npoint_evals_per_px " << m.point_evals / px << "\ninterval_evals_by_level "
+       << joined(m.interval_evals_per_level, ";") << "\nbeams_by_level " << joined(m.beams_per_level, ";")
+       << "\nops_per_eval_by_level " << joined(ops_per_eval, ";") << "\npool_used 0\ndevice_memory_mb "
+       << m.device_memory_bytes / 1048576.0 << "\nundecided " << m.undecided << "\ncovered_px " << hits << "\n";
+    write_text_file(prefix + "_" + std::to_string(size) + ".txt", os.str());
+    if (a.has("--images")) write_color_image(med.frame, prefix + "_" + std::to_string(size) + ".png");
+  }
   return 0;
 }
 
@@ -224,6 +234,18 @@ std::string json_row(const Row& r) {
   return os.str();
 }
 
+// What a failed child said: its first line naming an error, else its first
+// line (a backtrace's last lines name nothing).
+std::string first_error(const std::string& out) {
+  std::istringstream in(out);
+  std::string first;
+  for (std::string line; std::getline(in, line);) {
+    if (first.empty()) first = line;
+    if (line.find("rror") != std::string::npos) return tail(line);
+  }
+  return tail(first);
+}
+
 // The outcome of a child that did not end well, as a row's status.
 bool failed(const ChildRun& c, Row& row, double limit_s) {
   row.process_ms = c.wall_ms;
@@ -236,7 +258,7 @@ bool failed(const ChildRun& c, Row& row, double limit_s) {
     row.note = "stopped after the time limit of " + num(limit_s) + " s";
   } else if (c.exit_code != 0) {
     row.status = "failed";
-    row.note = "exit " + std::to_string(c.exit_code) + ": " + tail(c.output);
+    row.note = "exit " + std::to_string(c.exit_code) + ": " + first_error(c.output);
   } else {
     return false;
   }
@@ -249,8 +271,8 @@ bool failed(const ChildRun& c, Row& row, double limit_s) {
 int cmd_bench_models(int argc, char** argv) {
   Args a(argc, argv, 2,
          {"--suite", "--scenes", "--models", "--sizes", "--frames", "--rounds", "--threads", "--peers", "--skip",
-          "--only", "--time-limit", "--out", "--device", "--charts", "--results-md", "--worker", "--width", "--image"},
-         {"--list", "--no-charts"});
+          "--only", "--time-limit", "--out", "--device", "--charts", "--results-md", "--worker"},
+         {"--list", "--no-charts", "--images"});
   if (a.get("--worker")) return run_worker(a);
   const std::string dir = a.get("--scenes").value_or("scenes");
   const std::string models_dir = a.get("--models").value_or("models");
@@ -352,10 +374,88 @@ int cmd_bench_models(int argc, char** argv) {
                 r.interval_pp, why ? "  " : "", why ? r.note.c_str() : "");
     std::fflush(stdout);
   };
+  // Written after every round too, so a run stopped by hand keeps its
+  // finished rounds.
+  const std::string json_path = out + "/models.json";
+  auto write_outputs = [&](int rounds_done, bool final) {
+    // Summary: per model and size, the medians over rounds and the ratios.
+    std::ostringstream summary_js;
+    if (final)
+      std::printf("\n%-10s %5s %12s %12s %12s %12s %12s %9s\n", "model", "size", "beam dev ms", "beam wall ms",
+                  "fidget ms", "libfive ms", "compile ms", "fidget/beam");
+    bool first_summary = true;
+    for (const Model& m : models)
+      for (int size : sizes) {
+        std::map<std::string, std::vector<double>> v;
+        for (const Row& r : rows)
+          if (r.scene == m.name && r.size == size && r.status == "ok") {
+            v[r.tool + "/frame"].push_back(r.frame_ms);
+            v[r.tool + "/wall"].push_back(r.wall_ms);
+            v[r.tool + "/compile"].push_back(r.compile_ms);
+            v[r.tool + "/rss"].push_back(r.peak_rss_mb);
+          }
+        auto med = [&](const std::string& k) { return v.count(k) ? median(v[k]) : kNaN; };
+        double b = med("beamcast/frame"), bw = med("beamcast/wall"), f = med("fidget/frame"), l = med("libfive/frame");
+        if (final)
+          std::printf("%-10s %5d %12.1f %12.1f %12.1f %12.1f %12.0f %9.2f\n", m.name.c_str(), size, b, bw, f, l,
+                      med("beamcast/compile"), f / b);
+        summary_js << (first_summary ? "" : ",\n") << "    {\"scene\": " << jstr(m.name) << ", \"size\": " << size
+                   << ", \"nodes\": " << m.nodes << ", \"beamcast_frame_ms\": " << jnum(b)
+                   << ", \"beamcast_wall_ms\": " << jnum(bw) << ", \"beamcast_compile_ms\": "
+                   << jnum(med("beamcast/compile")) << ", \"beamcast_peak_rss_mb\": " << jnum(med("beamcast/rss"))
+                   << ", \"fidget_ms\": " << jnum(f) << ", \"fidget_peak_rss_mb\": " << jnum(med("fidget/rss"))
+                   << ", \"libfive_ms\": " << jnum(l) << ", \"libfive_peak_rss_mb\": " << jnum(med("libfive/rss"))
+                   << ", \"fidget_over_beamcast\": " << jnum(f / b) << ", \"fidget_over_beamcast_wall\": "
+                   << jnum(f / bw) << ", \"libfive_over_beamcast\": " << jnum(l / b)
+                   << ", \"rounds_ok\": {\"beamcast\": " << v["beamcast/frame"].size()
+                   << ", \"fidget\": " << v["fidget/frame"].size() << ", \"libfive\": " << v["libfive/frame"].size()
+                   << "}, \"skipped\": " << jstr(m.skip) << "}";
+        first_summary = false;
+      }
+
+    std::ostringstream cmdline;
+    for (int i = 0; i < argc; ++i) cmdline << (i ? " " : "") << (i == 0 ? "build/beamcast" : argv[i]);
+    std::ostringstream js, csv;
+    js << "{\n" << run_metadata_json(*device) << ",\n  \"suite\": \"models\",\n  \"command\": " << jstr(cmdline.str())
+       << ",\n  \"sizes\": [" << joined(sizes, ", ") << "],\n  \"frames\": " << frames << ",\n  \"rounds\": " << rounds_done
+       << ",\n  \"threads\": " << threads << ",\n  \"time_limit_s\": " << limit_s
+       << ",\n  \"load_average\": " << jstr(shell_line("cut -d' ' -f1-3 /proc/loadavg"))
+       << ",\n  \"peers\": {\"fidget\": {\"exe\": " << jstr(fidget.exe) << ", \"commit\": " << jstr(fidget.commit)
+       << ", \"absent\": " << jstr(fidget.absent) << ", \"command\": "
+       << jstr("fidget-cli render3d -i TAPE -s SIZE --isometric --eval jit -t THREADS --mode heightmap -N FRAMES")
+       << "}, \"libfive\": {\"exe\": " << jstr(libfive.exe) << ", \"commit\": " << jstr(libfive.commit)
+       << ", \"absent\": " << jstr(libfive.absent) << ", \"command\": " << jstr("lf_vm TAPE SIZE THREADS FRAMES")
+       << "}},\n  \"pool\": \"absent: no per-beam pruning yet, so pool_used is 0 and ops_per_eval_by_level is the "
+          "whole model at every grid\",\n  \"measures\": {\"frame_ms\": \"beamcast: device time of one frame, the "
+          "median of the frames after a warm-up frame; fidget: its ms/frame, the mean of -N frames in one process "
+          "after the shape is built; libfive: the median of the driver's timed Heightmap::render calls\", "
+          "\"wall_ms\": \"beamcast: wall time of the same frames (submission, wait, read-back); the peers: as "
+          "frame_ms\", \"compile_ms\": \"beamcast: the Renderer's construction (pipelines and a one-pixel warm-up "
+          "frame)\", \"first_frame_ms\": \"beamcast: wall time of the first frame (lavapipe compiles each pipeline "
+          "at its first dispatch)\", \"peak_rss_mb\": \"peak resident memory of the process (wait4); beamcast's process renders every "
+          "size after one compile, so its figure (and compile_ms, process_ms) is the same on each size's row\"},\n"
+       << "  \"models\": {";
+    for (size_t i = 0; i < models.size(); ++i)
+      js << (i ? ", " : "") << jstr(models[i].name) << ": {\"scene\": " << jstr(models[i].scene)
+         << ", \"tape\": " << jstr(models[i].tape) << ", \"nodes\": " << models[i].nodes
+         << ", \"skipped\": " << jstr(models[i].skip) << "}";
+    js << "},\n  \"summary\": [\n" << summary_js.str() << "\n  ],\n  \"results\": [\n";
+    csv << kCsvHeader << "\n";
+    for (size_t i = 0; i < rows.size(); ++i) {
+      js << "    " << json_row(rows[i]) << (i + 1 < rows.size() ? ",\n" : "\n");
+      csv << csv_row(rows[i]) << "\n";
+    }
+    js << "  ]\n}\n";
+    write_text_files({{json_path, js.str()}, {out + "/models.csv", csv.str()}});
+    std::printf("%s %s and .csv (%d of %d rounds)\n", final ? "wrote" : "saved", json_path.c_str(), rounds_done,
+                rounds);
+    std::fflush(stdout);
+  };
   std::map<std::string, std::string> given_up;  // (tool/model) -> why later runs are not tried
+  ChildRun worker;                              // beamcast's process of this round and model
   const std::string self = fs::read_symlink("/proc/self/exe", ec).string();
   const std::string thr = std::to_string(threads);
-  for (int round = 0; round < rounds; ++round)
+  for (int round = 0; round < rounds; ++round) {
     for (const Model& m : models)
       for (int size : sizes) {
         std::vector<std::string> tools = {"beamcast", "fidget", "libfive"};
@@ -386,15 +486,20 @@ int cmd_bench_models(int argc, char** argv) {
           if (given_up.count(key)) continue;
           ChildRun c;
           if (!peer) {
-            std::vector<std::string> cmd = {self, "bench", "--suite", "models", "--worker", m.scene, "--width",
-                                            std::to_string(size), "--frames", std::to_string(frames), "--out",
-                                            stem + ".txt"};
-            if (auto d = a.get("--device")) cmd.insert(cmd.end(), {"--device", *d});
-            if (!image.empty()) cmd.insert(cmd.end(), {"--image", image});
-            fs::remove(stem + ".txt", ec);
-            c = run_child(cmd, {{"LP_NUM_THREADS", thr}}, stem + ".log", limit_s);
+            // One process for every size (one compile): run at the first
+            // size's turn, its rows handed out at each size's.
+            const std::string prefix = raw + "/models_beamcast_" + m.name;
+            if (size == sizes.front()) {
+              std::vector<std::string> cmd = {self, "bench", "--suite", "models", "--worker", m.scene, "--sizes",
+                                              joined(sizes, ","), "--frames", std::to_string(frames), "--out", prefix};
+              if (auto d = a.get("--device")) cmd.insert(cmd.end(), {"--device", *d});
+              if (round == 0) cmd.push_back("--images");
+              for (int z : sizes) fs::remove(prefix + "_" + std::to_string(z) + ".txt", ec);
+              worker = run_child(cmd, {{"LP_NUM_THREADS", thr}}, prefix + ".log", limit_s);
+            }
+            c = worker;
             if (!failed(c, row, limit_s)) {
-              auto kv = read_kv(stem + ".txt");
+              auto kv = read_kv(prefix + "_" + std::to_string(size) + ".txt");
               row.frame_ms = kv_num(kv, "frame_ms");
               row.wall_ms = kv_num(kv, "wall_ms");
               row.compile_ms = kv_num(kv, "compile_ms");
@@ -424,88 +529,23 @@ int cmd_bench_models(int argc, char** argv) {
             }
           } else {
             std::vector<std::string> cmd = {peer->exe, m.tape, std::to_string(size), thr, std::to_string(frames)};
-            if (!image.empty()) cmd.push_back(image);
             c = run_child(cmd, {}, stem + ".log", limit_s);
             if (!failed(c, row, limit_s)) {
               row.frame_ms = row.wall_ms = libfive_median_ms(c.output).value_or(kNaN);
               if (std::isnan(row.frame_ms)) row.status = "failed", row.note = "no median in: " + tail(c.output);
             }
           }
-          if (row.status == "timed out") given_up[key] = "timed out in round " + std::to_string(round);
-          if (row.status != "ok" && row.status != "timed out") given_up[key] = "failed";
+          // A model that timed out or failed is not tried again (beamcast's
+          // once all its sizes' rows are out).
+          if (row.status != "ok" && (peer || size == sizes.back())) given_up[key] = row.status;
           rows.push_back(row);
           print(row);
         }
       }
-
-  // Summary: per model and size, the medians over rounds and the ratios.
-  std::ostringstream summary_js;
-  std::printf("\n%-10s %5s %12s %12s %12s %12s %12s %9s\n", "model", "size", "beam dev ms", "beam wall ms",
-              "fidget ms", "libfive ms", "compile ms", "fidget/beam");
-  bool first_summary = true;
-  for (const Model& m : models)
-    for (int size : sizes) {
-      std::map<std::string, std::vector<double>> v;
-      for (const Row& r : rows)
-        if (r.scene == m.name && r.size == size && r.status == "ok") {
-          v[r.tool + "/frame"].push_back(r.frame_ms);
-          v[r.tool + "/wall"].push_back(r.wall_ms);
-          v[r.tool + "/compile"].push_back(r.compile_ms);
-          v[r.tool + "/rss"].push_back(r.peak_rss_mb);
-        }
-      auto med = [&](const std::string& k) { return v.count(k) ? median(v[k]) : kNaN; };
-      double b = med("beamcast/frame"), bw = med("beamcast/wall"), f = med("fidget/frame"), l = med("libfive/frame");
-      std::printf("%-10s %5d %12.1f %12.1f %12.1f %12.1f %12.0f %9.2f\n", m.name.c_str(), size, b, bw, f, l,
-                  med("beamcast/compile"), f / b);
-      summary_js << (first_summary ? "" : ",\n") << "    {\"scene\": " << jstr(m.name) << ", \"size\": " << size
-                 << ", \"nodes\": " << m.nodes << ", \"beamcast_frame_ms\": " << jnum(b)
-                 << ", \"beamcast_wall_ms\": " << jnum(bw) << ", \"beamcast_compile_ms\": "
-                 << jnum(med("beamcast/compile")) << ", \"beamcast_peak_rss_mb\": " << jnum(med("beamcast/rss"))
-                 << ", \"fidget_ms\": " << jnum(f) << ", \"fidget_peak_rss_mb\": " << jnum(med("fidget/rss"))
-                 << ", \"libfive_ms\": " << jnum(l) << ", \"libfive_peak_rss_mb\": " << jnum(med("libfive/rss"))
-                 << ", \"fidget_over_beamcast\": " << jnum(f / b) << ", \"fidget_over_beamcast_wall\": "
-                 << jnum(f / bw) << ", \"libfive_over_beamcast\": " << jnum(l / b)
-                 << ", \"rounds_ok\": {\"beamcast\": " << v["beamcast/frame"].size()
-                 << ", \"fidget\": " << v["fidget/frame"].size() << ", \"libfive\": " << v["libfive/frame"].size()
-                 << "}, \"skipped\": " << jstr(m.skip) << "}";
-      first_summary = false;
-    }
-
-  std::ostringstream cmdline;
-  for (int i = 0; i < argc; ++i) cmdline << (i ? " " : "") << (i == 0 ? "build/beamcast" : argv[i]);
-  std::ostringstream js, csv;
-  js << "{\n" << run_metadata_json(*device) << ",\n  \"suite\": \"models\",\n  \"command\": " << jstr(cmdline.str())
-     << ",\n  \"sizes\": [" << joined(sizes, ", ") << "],\n  \"frames\": " << frames << ",\n  \"rounds\": " << rounds
-     << ",\n  \"threads\": " << threads << ",\n  \"time_limit_s\": " << limit_s
-     << ",\n  \"load_average\": " << jstr(shell_line("cut -d' ' -f1-3 /proc/loadavg"))
-     << ",\n  \"peers\": {\"fidget\": {\"exe\": " << jstr(fidget.exe) << ", \"commit\": " << jstr(fidget.commit)
-     << ", \"absent\": " << jstr(fidget.absent) << ", \"command\": "
-     << jstr("fidget-cli render3d -i TAPE -s SIZE --isometric --eval jit -t THREADS --mode heightmap -N FRAMES")
-     << "}, \"libfive\": {\"exe\": " << jstr(libfive.exe) << ", \"commit\": " << jstr(libfive.commit)
-     << ", \"absent\": " << jstr(libfive.absent) << ", \"command\": " << jstr("lf_vm TAPE SIZE THREADS FRAMES")
-     << "}},\n  \"pool\": \"absent: no per-beam pruning yet, so pool_used is 0 and ops_per_eval_by_level is the "
-        "whole model at every grid\",\n  \"measures\": {\"frame_ms\": \"beamcast: device time of one frame, the "
-        "median of the frames after a warm-up frame; fidget: its ms/frame, the mean of -N frames in one process "
-        "after the shape is built; libfive: the median of the driver's timed Heightmap::render calls\", "
-        "\"wall_ms\": \"beamcast: wall time of the same frames (submission, wait, read-back); the peers: as "
-        "frame_ms\", \"compile_ms\": \"beamcast: the Renderer's construction (pipelines and a one-pixel warm-up "
-        "frame)\", \"first_frame_ms\": \"beamcast: wall time of the first frame (lavapipe compiles each pipeline "
-        "at its first dispatch)\", \"peak_rss_mb\": \"peak resident memory of the process (wait4)\"},\n"
-     << "  \"models\": {";
-  for (size_t i = 0; i < models.size(); ++i)
-    js << (i ? ", " : "") << jstr(models[i].name) << ": {\"scene\": " << jstr(models[i].scene)
-       << ", \"tape\": " << jstr(models[i].tape) << ", \"nodes\": " << models[i].nodes
-       << ", \"skipped\": " << jstr(models[i].skip) << "}";
-  js << "},\n  \"summary\": [\n" << summary_js.str() << "\n  ],\n  \"results\": [\n";
-  csv << kCsvHeader << "\n";
-  for (size_t i = 0; i < rows.size(); ++i) {
-    js << "    " << json_row(rows[i]) << (i + 1 < rows.size() ? ",\n" : "\n");
-    csv << csv_row(rows[i]) << "\n";
+    if (round + 1 < rounds) write_outputs(round + 1, false);
   }
-  js << "  ]\n}\n";
-  const std::string json_path = out + "/models.json";
-  write_text_files({{json_path, js.str()}, {out + "/models.csv", csv.str()}});
-  std::printf("wrote %s and .csv\n", json_path.c_str());
+
+  write_outputs(rounds, true);
   std::fflush(stdout);
   if (a.has("--no-charts")) return 0;
   return draw_charts(a.get("--charts").value_or("bench/charts.py"), json_path, a.get("--results-md"));

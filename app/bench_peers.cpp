@@ -150,7 +150,7 @@ std::string expr_to_vm(const Expr& e) {
       v << (n.lo == n.hi ? n.lo : 0.5 * (n.lo + n.hi));  // the nearest double to the folded constant
       id[i] = line("const " + v.str());
     } else if (n.op == Op::PowI) {
-      // Repeated squaring, fidget having no power op; 1/x^|n| for n < 0.
+      // Repeated squaring, fidget having no power op; 1 / x^|n| for n < 0.
       long k = std::labs(static_cast<long>(n.n));
       std::string result, base = id[n.a];
       if (k == 0) result = line("const 1");
@@ -159,7 +159,7 @@ std::string expr_to_vm(const Expr& e) {
         k >>= 1;
         if (k) base = line("square " + base);
       }
-      id[i] = n.n < 0 ? line("recip " + result) : result;
+      id[i] = n.n < 0 ? line("div " + line("const 1") + " " + result) : result;  // fidget's text has no recip
     } else if (const char* name = vm_name(n.op)) {
       std::string args = n.a >= 0 ? " " + id[n.a] : "";
       if (n.b >= 0) args += " " + id[n.b];
