@@ -31,6 +31,16 @@ TOOL_STYLES = {  # (label, colour, line style) per (tool, time)
 }
 
 
+def whole(v):
+    """A figure in whole units (milliseconds, megabytes), or a dash."""
+    return "–" if v is None else "%.0f" % v
+
+
+def ms(v):
+    """A time: whole milliseconds from 100 up, else three digits; or a dash."""
+    return "–" if v is None else ("%.0f" % v if v >= 100 else "%.3g" % v)
+
+
 def models_time_chart(data, out_dir):
     """Per model: time per frame against image side, every tool, log-log;
     each round's value a dot, the medians joined."""
@@ -69,7 +79,7 @@ def models_time_chart(data, out_dir):
                 labels.append(l)
     fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=len(labels), frameon=False)
     fig.suptitle("Time per frame against image size, %d threads, median of %d rounds" %
-                 (data.get("threads", 0), data.get("rounds", 0)), y=1.1)
+                 (data.get("threads", 0), data.get("rounds", 0)), y=1.17)
     fig.tight_layout()
     return save(fig, out_dir, "models_time")
 
@@ -95,7 +105,7 @@ def models_table(data, chart, md_dir):
     L.append("- pool: %s" % data.get("pool", "?"))
     L.append("")
     L.append("| model | nodes | size | beamcast device ms | beamcast wall ms | fidget ms | libfive ms | fidget / "
-             "beamcast (device) | fidget / beamcast (wall) | beamcast compile ms | beamcast peak MB | fidget peak MB "
+             "beamcast (device; ratio of the medians) | fidget / beamcast (wall) | beamcast compile ms | beamcast peak MB | fidget peak MB "
              "| iv/px | mvf/px | pt/px | ops per eval, per grid | pool used |")
     L.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|")
     rows = data["results"]
@@ -109,10 +119,10 @@ def models_table(data, chart, md_dir):
         ops = b[0]["ops_per_eval_by_level"] if b else []
         L.append("| %s | %d | %d² | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
             s["scene"], s["nodes"], s["size"],
-            fmt(s["beamcast_frame_ms"]) if s["beamcast_frame_ms"] is not None else (s["skipped"] and "skipped" or "–"),
-            fmt(s["beamcast_wall_ms"]), fmt(s["fidget_ms"]), fmt(s["libfive_ms"]),
-            fmt(s["fidget_over_beamcast"]), fmt(s["fidget_over_beamcast_wall"]), fmt(s["beamcast_compile_ms"], 4),
-            fmt(s["beamcast_peak_rss_mb"], 4), fmt(s["fidget_peak_rss_mb"], 4), fmt(med("interval_evals_per_px")),
+            ms(s["beamcast_frame_ms"]) if s["beamcast_frame_ms"] is not None else (s["skipped"] and "skipped" or "–"),
+            ms(s["beamcast_wall_ms"]), ms(s["fidget_ms"]), ms(s["libfive_ms"]),
+            fmt(s["fidget_over_beamcast"]), fmt(s["fidget_over_beamcast_wall"]), whole(s["beamcast_compile_ms"]),
+            whole(s["beamcast_peak_rss_mb"]), whole(s["fidget_peak_rss_mb"]), fmt(med("interval_evals_per_px")),
             fmt(med("mean_value_evals_per_px")), fmt(med("point_evals_per_px")),
             " / ".join("%g" % o for o in ops) if ops else "–", fmt(med("pool_used"))))
     L.append("")
@@ -148,7 +158,7 @@ def splice_models(page, table):
     else:
         a, b = page, ""
         section = "\n".join([MODELS_BEGIN, "", "## Models (`beamcast bench --suite models`)", "",
-                             MODELS_TABLE_BEGIN, MODELS_TABLE_END, "", MODELS_END])
+                             MODELS_TABLE_BEGIN, MODELS_TABLE_END, "", MODELS_END, ""])
     if table is not None:
         if MODELS_TABLE_BEGIN in section and MODELS_TABLE_END in section:
             head, tail_ = section.split(MODELS_TABLE_BEGIN, 1)
