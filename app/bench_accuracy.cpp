@@ -28,6 +28,7 @@
 #include "app/bench_common.h"
 #include "app/commands.h"
 #include "cpu/reference_cache.h"
+#include "expr/degree.h"
 #include "metrics/metrics.h"
 #include "render/renderer.h"
 #include "util/atomic_file.h"
@@ -71,6 +72,15 @@ Setting sample(uint32_t steps, bool def) {
   return s;
 }
 
+// The analytic method has no quality knob: one setting, its default. It
+// runs on the scenes whose formula is a polynomial of degree <= 4, and is
+// skipped on the others.
+Setting analytic() {
+  Setting s{Method::Analytic, "quartic", true, {}};
+  s.ro.method = Method::Analytic;
+  return s;
+}
+
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
   std::stringstream ss(s);
@@ -106,7 +116,8 @@ Suite make_suite(const std::string& name, const std::string& dir) {
     gallery({"torus", "kummer", "barth", "tangle", "blobs"});
     s.sizes = {256};
     s.bpps = {1, 4};
-    s.settings = {beam(1, true), beam(4, false), ray(16, true), ray(10, false), sample(64, false), sample(256, true)};
+    s.settings = {beam(1, true),    beam(4, false),    ray(16, true), ray(10, false),
+                  sample(64, false), sample(256, true), analytic()};
   } else if (name == "gallery") {
     // Every surface of docs/spec.md §5 at 128^2, 1 beam per pixel, the quick
     // suite's settings: all three methods on every standard surface in
@@ -115,7 +126,8 @@ Suite make_suite(const std::string& name, const std::string& dir) {
              "whitney", "dingdong", "blobs", "gyroid"});
     s.sizes = {128};
     s.bpps = {1};
-    s.settings = {beam(1, true), beam(4, false), ray(16, true), ray(10, false), sample(64, false), sample(256, true)};
+    s.settings = {beam(1, true),    beam(4, false),    ray(16, true), ray(10, false),
+                  sample(64, false), sample(256, true), analytic()};
   } else if (name == "full") {
     // For the record: the slides' table (512^2, 1024^2 x 1, 4 beams per
     // pixel) on every gallery surface, more settings per method.
@@ -125,7 +137,8 @@ Suite make_suite(const std::string& name, const std::string& dir) {
     s.bpps = {1, 4};
     s.settings = {beam(0.5f, false), beam(1, true), beam(2, false), beam(4, false),
                   ray(20, false),    ray(16, true),  ray(13, false), ray(10, false),
-                  sample(32, false), sample(128, false), sample(256, true), sample(1024, false), sample(4096, false)};
+                  sample(32, false), sample(128, false), sample(256, true), sample(1024, false), sample(4096, false),
+                  analytic()};
   } else if (name == "stress") {
     // Where methods fail: every scene of scenes/stress, at the size they are
     // drawn for (the wire is 0.4 pixel wide at 64^2), small because their
@@ -137,7 +150,7 @@ Suite make_suite(const std::string& name, const std::string& dir) {
     if (s.scenes.empty()) throw Error(ErrorKind::Io, "no scenes in " + dir + "/stress");
     s.sizes = {64};
     s.bpps = {1};
-    s.settings = {beam(1, true), ray(16, true), sample(256, true)};
+    s.settings = {beam(1, true), ray(16, true), sample(256, true), analytic()};
   } else if (name == "tiny") {
     // The test's suite (tests/test_bench.cpp): the sphere and the sub-pixel
     // wire at 64^2, each method at its default.
@@ -291,6 +304,7 @@ int cmd_bench_accuracy(int argc, char** argv) {
     double ref_ms = 0;
     // One Renderer per method: the settings change only uniforms.
     std::map<Method, std::unique_ptr<Renderer>> renderers;
+    const bool quartic = analytic_supported(parse(scenes[si].formula, scenes[si].params));
     for (int size : suite.sizes)
       for (int bpp : suite.bpps) {
         Scene s = scenes[si];
@@ -316,6 +330,7 @@ int cmd_bench_accuracy(int argc, char** argv) {
         Scene turned = s;
         turned.camera = rotate_camera(s.camera, kTemporalRotationDeg);
         for (const Setting& st : suite.settings) {
+          if (st.method == Method::Analytic && !quartic) continue;
           auto& r = renderers[st.method];
           if (!r) r = std::make_unique<Renderer>(ctx, s, st.ro);
           RenderOptions ro = st.ro;

@@ -94,7 +94,7 @@ static void write_render_outputs(const RenderOutputs& o, const RenderResult& r) 
 const char* const kRenderUsage =
     "usage: beamcast render [SCENE] [-o out.png] [--exr out.exr] [--stats out.json]\n"
     "                       [--width N] [--height N] [--bpp 1|4] [--expr F | --model M.vm]\n"
-    "                       [--method beam|ray|sample] [quality knobs]\n"
+    "                       [--method beam|ray|sample|analytic] [quality knobs]\n"
     "                       [--widen fast|exact] [--form affine|mean-value] [--device NAME|INDEX] [--validate]\n"
     "       beamcast render SCENE|FOLDER ... [--out-dir DIR] [--exr-dir DIR] [--stats-dir DIR] [the flags above]\n"
     "  --out-dir, --exr-dir, --stats-dir  NAME.png, NAME.exr, NAME.json per scene (NAME: its file's name);\n"

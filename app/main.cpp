@@ -15,7 +15,7 @@ using namespace beamcast;
 static const std::string kUsage =
     "usage:\n"
     "  beamcast render [SCENE] [-o out.png] [--exr out.exr] [--stats out.json]\n"
-    "                  [--width N] [--height N] [--bpp 1|4] [--method beam|ray|sample] [--expr F|--model M.vm]\n"
+    "                  [--width N] [--height N] [--bpp 1|4] [--method beam|ray|sample|analytic] [--expr F|--model M.vm]\n"
     "                  " + app::knob_flags_usage() + "\n"
     "                  [--widen fast|exact] [--form affine|mean-value] [--device NAME|INDEX] [--validate]\n"
     "                  (render --help: the knobs)\n"

@@ -436,7 +436,7 @@ TEST_F(CliRender, DefaultOutputNextToWorkingDirectory) {
 
 // The default method is covered above; the other one by name.
 TEST_F(CliRender, OtherMethod) {
-  for (const char* m : {"ray", "sample"}) {
+  for (const char* m : {"ray", "sample", "analytic"}) {
     Result r = run({"render", "--method", m, "--width", "16", "--height", "12", "-o", path(std::string(m) + ".png").string(),
                     "--validate"});
     ASSERT_EQ(r.code(), 0) << r.describe();
@@ -446,6 +446,19 @@ TEST_F(CliRender, OtherMethod) {
     EXPECT_EQ(p.width, 16);
     EXPECT_EQ(p.height, 12);
   }
+}
+
+// The analytic method takes polynomials of degree <= 4 only: another
+// formula is the formula's error, at the node that leaves the method.
+TEST_F(CliRender, AnalyticRefusesOtherFormulas) {
+  const std::string f = "x^2 + y^2 + sqrt(z^2 + 1) - 2";
+  Result r = run({"render", "--method", "analytic", "--expr", f, "--width", "8", "--height", "8", "-o",
+                  path("a.png").string()});
+  expect_error(r, 3, {"analytic", "'sqrt' of a non-constant", "degree at most 4"});
+  expect_caret(r, f, 13);
+  const std::string quintic = "x^2 + y^2*z^3 - 1";
+  r = run({"render", "--method", "analytic", "--expr", quintic, "-o", path("b.png").string()});
+  expect_error(r, 3, {"analytic", "degree 5"});
 }
 
 // The quality knobs: flags, the scene's [render] table, and flags over keys.

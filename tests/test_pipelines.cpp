@@ -79,7 +79,7 @@ TEST(Pipelines, AnotherSampleCountBuildsItsOwnOnFirstUse) {
 // The warm-up frame at construction leaves no trace in the frames: the
 // first frame equals the next, for every method.
 TEST(Pipelines, FirstFrameEqualsTheNext) {
-  for (Method m : {Method::Beam, Method::Ray, Method::Sample}) {
+  for (Method m : {Method::Beam, Method::Ray, Method::Sample, Method::Analytic}) {  // (the torus is a quartic)
     Scene s = small_scene(1);
     s.render.method = m;
     Renderer renderer(test::device(), s, render_options(s));

@@ -422,7 +422,7 @@ INSTANTIATE_TEST_SUITE_P(
         // [render]: the method and its quality knobs.
         Broken{"render_unknown_key", "[render]\nsteps = 64\n", "scene.toml: render.steps: unknown key"},
         Broken{"render_unknown_method", "[render]\nmethod = \"march\"\n",
-               "scene.toml: render.method: unknown method 'march' (known: beam, ray, sample)"},
+               "scene.toml: render.method: unknown method 'march' (known: beam, ray, sample, analytic)"},
         Broken{"render_method_type", "[render]\nmethod = 2\n",
                "scene.toml: render.method: expected a string, got an integer"},
         Broken{"samples_one", "[render]\nsamples = 1\n",

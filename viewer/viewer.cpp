@@ -76,7 +76,7 @@ void Viewer::request_close() { g_close_requested = true; }
 void Viewer::request_screenshot() { g_shot_requested = true; }
 
 Viewer::Viewer(const ViewerOptions& opts) : opts_(opts), preview_(preview_budget_ms()) {
-  for (const char* name : {"beam", "ray", "sample"}) {
+  for (const char* name : {"beam", "ray", "sample", "analytic"}) {
     try {
       methods_.push_back(method_by_name(name));
     } catch (const Error&) {

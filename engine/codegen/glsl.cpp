@@ -8,6 +8,7 @@
 
 #include "codegen/embedded.h"
 #include "codegen/interval_emit.h"
+#include "codegen/poly_emit.h"
 #include "codegen/powers.h"
 #include "util/error.h"
 
@@ -33,6 +34,7 @@ const char* lib_of(Evaluator w) {
     case Evaluator::IntervalGradient: return "lib/interval_gradient.glsl";
     case Evaluator::PointBound: return "lib/interval.glsl";  // its `deferred` section
     case Evaluator::Affine: return "lib/affine.glsl";
+    case Evaluator::Polynomial: return "lib/poly.glsl";
   }
   return "";
 }
@@ -144,6 +146,7 @@ bool affine_supported(const Expr& e) {
 
 std::string generate_evaluator(const Expr& e, Evaluator w) {
   if (w == Evaluator::Affine) return generate_affine_evaluator(e);
+  if (w == Evaluator::Polynomial) return codegen::generate_polynomial_evaluator(e);
   if (w == Evaluator::Interval || w == Evaluator::IntervalGradient)
     return codegen::generate_interval_evaluator(e, w == Evaluator::IntervalGradient);
   if (w == Evaluator::PointBound) return codegen::generate_point_bound_evaluator(e);

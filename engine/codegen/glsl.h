@@ -13,6 +13,9 @@
 //                                                 Needs Interval listed before it.
 //   AF    bc_f_affine(AF X, AF Y, AF Z)           the affine form of F (shaders/lib/affine.glsl),
 //                                                 for the formulas affine_supported() takes
+//   void  bc_f_poly(vec3 c, vec3 e, out float q[5]) F(c + s e) as a polynomial in s, for
+//                                                 the formulas check_analytic() takes
+//                                                 (codegen/poly_emit.h); needs Point listed
 // and assembles a compute shader from fragments: the version and defines, the
 // shared header (shaders/common/types.h), the op library sections the formula
 // uses (shaders/lib/*.glsl), the generated evaluators, and the pass's main.
@@ -24,7 +27,7 @@
 
 namespace beamcast {
 
-enum class Evaluator { Interval, Point, Gradient, IntervalGradient, PointBound, Affine };
+enum class Evaluator { Interval, Point, Gradient, IntervalGradient, PointBound, Affine, Polynomial };
 
 struct ShaderOptions {
   // BC_WIDEN_EXACT: every op widened to the exact next float; else polynomial

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "expr/degree.h"
 #include "pass/pass_kernel.h"
 #include "scene/camera.h"
 #include "pass/gpu_types.h"
@@ -81,6 +82,17 @@ Renderer::Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptio
       // Point sampling needs no interval code at all: a smaller shader.
       PassKernel k = build_pass_kernel(ctx, expr_, "sample/sample.comp", {Evaluator::Point, Evaluator::Gradient},
                                        so, per_pixel_bindings, "sample");
+      ray_ = std::move(k.kernel);
+      from_cache_ = k.spirv_from_cache;
+      break;
+    }
+    case Method::Analytic: {
+      // Polynomials of degree <= 4 only: anything else is the formula's
+      // error (ParseError at the node that leaves the method).
+      check_analytic(expr_);
+      PassKernel k = build_pass_kernel(ctx, expr_, "analytic/analytic.comp",
+                                       {Evaluator::Point, Evaluator::Gradient, Evaluator::Polynomial}, so,
+                                       per_pixel_bindings, "analytic");
       ray_ = std::move(k.kernel);
       from_cache_ = k.spirv_from_cache;
       break;
@@ -204,8 +216,8 @@ RenderResult Renderer::render(const Scene& scene) {
   f.depth.resize(n);
   f.normal.resize(3 * n);
   const gpu::Pixel* px = pixels_->as<gpu::Pixel>();
-  // The beam caster writes only hit pixels (see Pixel); the ray and sample
-  // passes write every pixel.
+  // The beam caster writes only hit pixels (see Pixel); the per-pixel
+  // passes (ray, sample, analytic) write every pixel.
   const float* covered = beam_ ? beam_->covered() : nullptr;
   for (size_t i = 0; i < n; ++i) {
     if (covered && covered[i] == 0.0f) {  // a miss, whatever the pixel holds; a NaN coverage shows

@@ -99,7 +99,7 @@ class Renderer {
   std::array<double, 6> bounds_;
   double compile_ms_ = 0.0, warmup_ms_ = 0.0;
   bool from_cache_ = false;
-  std::unique_ptr<vk::Kernel> ray_;        // --method ray or sample: one per-pixel pass
+  std::unique_ptr<vk::Kernel> ray_;        // --method ray, sample or analytic: one per-pixel pass
   std::unique_ptr<BeamScheduler> beam_;    // --method beam
   std::unique_ptr<vk::Buffer> params_, pixels_, counters_;
 };

@@ -14,7 +14,8 @@ Method method_by_name(const std::string& name) {
   if (name == "beam") return Method::Beam;
   if (name == "ray") return Method::Ray;
   if (name == "sample") return Method::Sample;
-  throw Error(ErrorKind::Usage, "unknown method '" + name + "' (known: beam, ray, sample)");
+  if (name == "analytic") return Method::Analytic;
+  throw Error(ErrorKind::Usage, "unknown method '" + name + "' (known: beam, ray, sample, analytic)");
 }
 
 const char* method_name(Method m) {
@@ -22,6 +23,7 @@ const char* method_name(Method m) {
     case Method::Beam: return "beam";
     case Method::Ray: return "ray";
     case Method::Sample: return "sample";
+    case Method::Analytic: return "analytic";
   }
   return "?";
 }
@@ -84,7 +86,7 @@ std::string knob_problem(const KnobInfo& k, double v) {
 
 std::string knob_methods(const KnobInfo& k) {
   std::string s;
-  for (Method m : {Method::Beam, Method::Ray, Method::Sample})
+  for (Method m : {Method::Beam, Method::Ray, Method::Sample, Method::Analytic})
     if (k.methods & (1u << static_cast<int>(m))) s += (s.empty() ? "" : ", ") + std::string(method_name(m));
   return s;
 }

@@ -23,6 +23,7 @@ enum class Method {
   Beam,    // the beam caster (engine/render/beam.h)
   Ray,     // per-pixel interval bisection along the centre ray (shaders/ray/ray.comp)
   Sample,  // point sampling along the ray, root at a sign change (shaders/sample/sample.comp)
+  Analytic,  // a quartic's first root along the ray, for polynomials of degree <= 4 (shaders/analytic/analytic.comp)
 };
 Method method_by_name(const std::string& name);  // throws Usage, naming the known methods
 const char* method_name(Method m);
@@ -31,6 +32,7 @@ const char* method_name(Method m);
 inline constexpr unsigned kBeam = 1u << static_cast<int>(Method::Beam);
 inline constexpr unsigned kRay = 1u << static_cast<int>(Method::Ray);
 inline constexpr unsigned kSample = 1u << static_cast<int>(Method::Sample);
+inline constexpr unsigned kAnalytic = 1u << static_cast<int>(Method::Analytic);
 
 enum class Knob : uint8_t {
 #define BC_KNOB(name, ...) name,
@@ -65,7 +67,7 @@ struct KnobInfo {
   KnobType type;
   double def, lo, hi;  // def as the field holds it (a float knob's default rounded to float)
   KnobRule rule;
-  unsigned methods;  // kBeam | kRay | kSample
+  unsigned methods;  // kBeam | kRay | kSample | kAnalytic
   std::string_view flag, metavar, key, help;  // flag and key "" where there is none
 };
 
