@@ -39,7 +39,7 @@ import numpy as np  # noqa: E402
 # enough to track; every chart is in the results folder.
 DOCS_CHARTS = ["pareto_kummer", "pareto_barth", "pareto_torus", "fps", "evals", "work_barth"]
 
-METHOD_COLOURS = {"beam": "#d95f02", "ray": "#1b9e77", "sample": "#7570b3"}
+METHOD_COLOURS = {"beam": "#d95f02", "ray": "#1b9e77", "sample": "#7570b3", "analytic": "#e7298a"}
 # The error axes of the Pareto charts: (key in "metrics", axis label, scale).
 ERROR_AXES = [
     ("missed", "missed pixels", "symlog"),
@@ -238,6 +238,11 @@ REASONS = {
     ("beam", "unstable"): "coverage flickers under a 0.01° turn",
     ("ray", "unstable"): "coverage flickers under a 0.01° turn",
     ("sample", "unstable"): "coverage flickers under a 0.01° turn",
+    ("analytic", "missed"): "one ray per sample: features that cross a pixel but not its rays are not seen",
+    ("analytic", "false_hits"): "a root of the computed quartic that F does not have (rounding near a tangency)",
+    ("analytic", "nan_pixels"): "a non-finite value reached the output",
+    ("analytic", "blind"): "a zero without a sign change and no interior: only rays through it see it",
+    ("analytic", "unstable"): "coverage flickers under a 0.01° turn",
 }
 # A method "fails" a case on: any missed or NaN pixel; false hits over 1% of
 # the reference's hits (a few are expected of a conservative method near

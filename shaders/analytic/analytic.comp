@@ -13,9 +13,10 @@
 // with s of order 1, they stay of the scale of F in the box (expanded about
 // the eye, each coefficient would carry powers of the eye's distance that
 // cancel in the sum). The first root in [-1, 1] is isolated by the
-// derivatives (shaders/analytic/quartic.glsl). One Newton step on F itself
-// at the hit (the gradient the normal needs) then removes the error the
-// coefficients' rounding left, which is of the box's scale, not the hit's.
+// derivatives (shaders/analytic/quartic.glsl); the normal is the gradient
+// there. The coefficients are rounded at F's scale in the box, not at the
+// hit's; on the gallery that leaves the depth as close to the reference as
+// the other methods' (docs/results.md), so no step on F itself follows.
 layout(local_size_x = kLocalSide2D, local_size_y = kLocalSide2D) in;
 layout(std140, set = 0, binding = kRayBindParams) uniform U { FrameParams fp; };
 // The camera's fields, read from a storage buffer copy (see FrameParams).
@@ -26,7 +27,8 @@ layout(std430, set = 0, binding = kRayBindCounters) buffer C { uint counters[]; 
 #include "common/ray_common.glsl"
 #include "analytic/quartic.glsl"
 
-// The first root of F on o + t d in [t0, t1], or -1; g: F's gradient there.
+// The first root of F on o + t d in [t0, t1], or -1; g: F's value and
+// gradient there.
 float analytic_root(vec3 o, vec3 d, float t0, float t1, out vec4 g) {
   float tm = 0.5 * (t0 + t1), h = 0.5 * (t1 - t0);
   float q[kPolySize];
@@ -37,12 +39,6 @@ float analytic_root(vec3 o, vec3 d, float t0, float t1, out vec4 g) {
   if (s > 1.0) return -1.0;
   float t = tm + h * s;
   g = bc_f_gradient(o + t * d);
-#if BC_ANALYTIC_POLISH
-  // The step is taken only when it stays well inside the segment: a
-  // tangent or singular hit has no useful derivative.
-  float dt = g.x / dot(g.yzw, d);
-  if (abs(dt) < h * (1.0 / 1024.0)) t = clamp(t - dt, t0, t1);
-#endif
   return t;
 }
 

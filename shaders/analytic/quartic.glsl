@@ -22,7 +22,7 @@ const int kPolySize = 5;  // coefficients: degree kAnalyticMaxDegree (engine/exp
 // coarser (an end off by e changes q there by O(e^2): q is flat near its
 // extremum). At most kSolveIterations steps.
 const float kRootStep = 1.0 / 4194304.0;  // 2^-22
-const float kSplitStep = 1.0 / 65536.0;   // 2^-16
+const float kSplitStep = 1.0 / 4096.0;    // 2^-12
 const int kSolveIterations = 32;
 // |q| at a piece's end counts as zero up to this many float units of the
 // sum of |q_k| (every term of q on [-1, 1] is at most its coefficient): the
@@ -46,7 +46,7 @@ void derivative(float q[kPolySize], out float d[kPolySize]) {
 bool opposite(float a, float b) { return (a < 0.0 && b > 0.0) || (a > 0.0 && b < 0.0); }
 
 // The root of f's sign change on [a, b] (f(a) = fa and f(b) = fb of
-// opposite signs; f monotone there, g = f'), to steps below `step`.
+// opposite signs, the only root there; g = f'), to steps below `step`.
 float monotone_root(float f[kPolySize], float g[kPolySize], float a, float b, float fa, float fb, float step) {
   float x = a + (b - a) * (fa / (fa - fb));  // the secant point
   if (!(x > a && x < b)) x = 0.5 * (a + b);
@@ -121,14 +121,14 @@ float first_root(float q[kPolySize]) {
   for (int i = 0; i < 3; ++i) {  // the pieces of q'
     if (i > n) break;
     float b = ends[i], fb = poly_at(q, b), gb = poly_at(d1, b);
+    // q has one extremum here at most: ends of opposite signs bracket
+    // exactly one root, and nothing before it touches 0.
+    if (opposite(fa, fb)) return monotone_root(q, d1, a, b, fa, fb, kRootStep);
     if (opposite(ga, gb)) {  // q' changes sign once: q is monotone on either side
       float c = monotone_root(d1, d2, a, b, ga, gb, kSplitStep), fc = poly_at(q, c);
       if (opposite(fa, fc)) return monotone_root(q, d1, a, c, fa, fc, kRootStep);
       if (abs(fc) <= tol) return c;  // an extremum within rounding of 0
-      a = c;
-      fa = fc;
-    }
-    if (opposite(fa, fb)) return monotone_root(q, d1, a, b, fa, fb, kRootStep);
+    }  // (and q(c), q(b) have q(a)'s sign)
     if (abs(fb) <= tol) return b;
     a = b;
     fa = fb;
