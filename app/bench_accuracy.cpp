@@ -120,8 +120,9 @@ Suite make_suite(const std::string& name, const std::string& dir) {
                   sample(64, false), sample(256, true), analytic()};
   } else if (name == "gallery") {
     // Every surface of docs/spec.md §5 at 128^2, 1 beam per pixel, the quick
-    // suite's settings: all three methods on every standard surface in
-    // minutes (the full suite's 1024^2 references take hours here).
+    // suite's settings: every method on every standard surface (analytic on
+    // those of degree <= 4) in minutes (the full suite's 1024^2 references
+    // take hours here).
     gallery({"torus", "sphere", "tangle", "mitchell", "kummer", "clebsch", "barth", "chmutov", "heart", "steiner",
              "whitney", "dingdong", "blobs", "gyroid"});
     s.sizes = {128};

@@ -128,7 +128,7 @@ TEST_P(AnalyticGallery, AgreesWithTheReference) {
 
 INSTANTIATE_TEST_SUITE_P(Quartics, AnalyticGallery,
                          ::testing::Values("torus", "sphere", "tangle", "mitchell", "kummer", "clebsch", "steiner",
-                                           "dingdong"));
+                                           "whitney", "dingdong"));
 
 // The degree analysis (no device): sums take the larger degree, products
 // the sum, divisions by constants and functions of constants nothing.

@@ -109,7 +109,7 @@ bool no_root(float q[kPolySize], float tol) {
 // before q's first root.
 float first_root(float q[kPolySize]) {
   float tol = kTangentUlps * (1.0 / 16777216.0) * (abs(q[0]) + abs(q[1]) + abs(q[2]) + abs(q[3]) + abs(q[4]));
-  if (isnan(tol) || no_root(q, kBernsteinMargin * tol)) return 2.0;
+  if (isnan(tol) || isinf(tol) || no_root(q, kBernsteinMargin * tol)) return 2.0;  // (overflow: no hit)
   float d1[kPolySize], d2[kPolySize];
   derivative(q, d1);
   derivative(d1, d2);
