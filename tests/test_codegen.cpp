@@ -86,13 +86,17 @@ TEST(Codegen, PointBoundIsFloatArithmeticForPolynomials) {
 }
 
 // Integer powers of any size compile in every evaluator (repeated squaring
-// past 64); the affine form and deferred rounding, whose error bounds grow
-// with n, decline them and leave them to the per-op library.
+// past 64); deferred rounding, whose error bound grows with n, declines
+// them and leaves them to the per-op library, and the affine form takes
+// their interval as an independent term.
 TEST(Codegen, LargeIntegerPowersInEveryEvaluator) {
   const char* f = "x^65 + y^1000 - z^-1001 + x^1073741823 - 1";
   Expr e = parse(f);
-  EXPECT_FALSE(affine_supported(e));
-  EXPECT_TRUE(affine_supported(parse("x^64 + y")));
+  EXPECT_TRUE(affine_supported(e));
+  EXPECT_FALSE(affine_polynomial(e));
+  EXPECT_TRUE(affine_polynomial(parse("x^64 + y")));
+  const std::string af = generate_evaluator(e, Evaluator::Affine);
+  EXPECT_TRUE(has(af, "i_powi_1000(") && has(af, "af_hull(")) << af;
   EXPECT_FALSE(has(generate_evaluator(parse("x^65 + y"), Evaluator::Interval), "#if !BC_WIDEN_EXACT"));
   std::string src = assemble_shader(e, "ray/ray.comp", {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, {});
   EXPECT_TRUE(has(src, "i_powi_1073741823(X)")) << src;
@@ -210,8 +214,7 @@ std::set<std::string> reachable(const std::map<std::string, std::string>& fns) {
 // The loops a pass runs are its own, counted against the device's loop
 // limit (docs/spec.md §7): no function of the op libraries or of the
 // generated evaluators that a beam or ray pass reaches holds a loop, for a
-// formula with every op and powers past 64 (and, for the affine form, a
-// polynomial up to 64).
+// formula with every op and powers past 64 (the affine form too).
 TEST(Codegen, PassesReachNoLoopOutsideTheirOwn) {
   std::map<std::string, std::string> formula_code;  // the libraries' functions and the evaluators'
   for (const embedded::File& f : embedded::files())
@@ -231,12 +234,13 @@ TEST(Codegen, PassesReachNoLoopOutsideTheirOwn) {
   };
   std::vector<Build> builds = {{&general, "ray/ray.comp", {E, P, G}},    {&general, "beam/cast.comp", {E}},
                                {&general, "beam/cast.comp", {E, IG, PB}}, {&polynomial, "beam/cast.comp", {E, A}},
-                               {&general, "beam/probe.comp", {P, G}}};
+                               {&general, "beam/cast.comp", {E, A}},     {&general, "beam/probe.comp", {P, G}}};
   for (const char* shade : {"beam/shade_pixels.comp", "beam/shade_hits.comp", "beam/shade_march.comp",
                             "beam/shade_search.comp", "beam/shade_search_refill.comp"}) {
     builds.push_back({&general, shade, {E, P, G}});
     builds.push_back({&general, shade, {E, P, G, IG, PB}});
     builds.push_back({&polynomial, shade, {E, P, G, A}});
+    builds.push_back({&general, shade, {E, P, G, A}});
   }
   for (const Build& b : builds) {
     Expr e = parse(*b.f);

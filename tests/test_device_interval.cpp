@@ -203,13 +203,15 @@ INSTANTIATE_TEST_SUITE_P(AllOpsAndSurfaces, DeviceSoundness,
                                   (std::get<1>(p.param) ? "_exact" : "_fast") + (std::get<2>(p.param) ? "_mvf" : "");
                          });
 
-// The affine form (shaders/lib/affine.glsl, the polynomial formulas'
-// enclosure in the beam caster's casts and shading's search): at random
-// points of random boxes, adversarial end points included, the exact F(p)
-// must lie in the form's range, over boxes (a noise symbol per axis) and
-// along ray segments (one symbol, as the search forms it). The form rounds
-// by its own a priori bounds, whatever the widening mode. And it must be
-// useful: finite on most boxes of the cases' scale.
+// The affine form (shaders/lib/affine.glsl, the enclosure in the beam
+// caster's casts and shading's search): at random points of random boxes,
+// adversarial end points included, the exact F(p) must lie in the form's
+// range, over boxes (a noise symbol per axis) and along ray segments (one
+// symbol, as the search forms it), for every case (every op has a rule;
+// tests/test_device_affine.cpp tests each rule at its own edges). The form
+// rounds by its own a priori bounds, whatever the widening mode. And it
+// must be useful: finite (or empty, where F is undefined on the whole box)
+// wherever the natural extension is, but on a tenth of the boxes.
 std::vector<int> affine_cases() {
   std::vector<int> idx;
   for (int i = 0; i < static_cast<int>(std::size(kCases)); ++i)
@@ -226,8 +228,13 @@ TEST_P(DeviceAffineSoundness, ExactValueLiesInTheFormOverBoxes) {
   std::mt19937 rng(777u + static_cast<unsigned>(GetParam()));
   std::vector<Box> boxes = random_boxes(rng, c.scale);
   std::vector<glm::vec2> got = ev.intervals(boxes);
-  long pairs = 0, violations = 0, finite = 0;
-  for (const glm::vec2& r : got) finite += std::isfinite(r.x) && std::isfinite(r.y);
+  std::vector<glm::vec2> nat = DeviceEvaluator(test::device(), e, Evaluator::Interval).intervals(boxes);
+  long pairs = 0, violations = 0, finite = 0, nat_finite = 0;
+  auto useful = [](glm::vec2 r) { return (std::isfinite(r.x) && std::isfinite(r.y)) || r.x > r.y; };
+  for (size_t i = 0; i < got.size(); ++i) {
+    finite += useful(got[i]);
+    nat_finite += useful(nat[i]);
+  }
   std::string first;
   for_points_inside(rng, boxes, [&](int i, const float* p) {
     ++pairs;
@@ -246,7 +253,8 @@ TEST_P(DeviceAffineSoundness, ExactValueLiesInTheFormOverBoxes) {
   });
   EXPECT_EQ(violations, 0) << c.name << " (" << c.formula << "): " << violations << " of " << pairs
                            << " pairs; first: " << first;
-  EXPECT_GT(finite, kBoxes / 2) << c.name << ": the form is the whole line on most boxes";
+  EXPECT_GE(finite, nat_finite * 9 / 10) << c.name << ": the form gives up on " << kBoxes - finite
+                                         << " boxes, the natural extension on " << kBoxes - nat_finite;
   test::expect_no_validation();
 }
 
@@ -296,7 +304,7 @@ TEST_P(DeviceAffineSoundness, ExactValueLiesInTheFormAlongSegments) {
   test::expect_no_validation();
 }
 
-INSTANTIATE_TEST_SUITE_P(PolynomialOpsAndSurfaces, DeviceAffineSoundness, ::testing::ValuesIn(affine_cases()),
+INSTANTIATE_TEST_SUITE_P(AllOpsAndSurfaces, DeviceAffineSoundness, ::testing::ValuesIn(affine_cases()),
                          [](const auto& p) { return std::string(kCases[p.param].name); });
 
 // The interval gradient itself (the generated code drops structural zeros

@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "codegen/affine_emit.h"
 #include "codegen/embedded.h"
 #include "codegen/interval_emit.h"
 #include "codegen/powers.h"
@@ -68,82 +69,8 @@ std::string expand_includes(std::string_view text, std::set<std::string>& seen) 
 
 }  // namespace
 
-namespace {
-// One node of the affine evaluator: its GLSL expression (one library call),
-// or nothing where the op has no affine rule. A product with a constant
-// scales by the constant's float middle and radius.
-std::optional<std::string> affine_node(const Expr& e, const Node& n, std::string& defs) {
-  auto v = [](int i) { return "v" + std::to_string(i); };
-  // A constant node's (middle, radius) as GLSL literals, if it is one.
-  auto konst = [&](int i) -> std::optional<std::string> {
-    const Node& c = e.nodes[i];
-    if (c.op != Op::Const) return std::nullopt;
-    float k = static_cast<float>(0.5 * (c.lo + c.hi));
-    float kr = codegen::float_up(std::max(c.hi - static_cast<double>(k), static_cast<double>(k) - c.lo));
-    return float_lit(k) + ", " + float_lit(kr);
-  };
-  switch (n.op) {
-    case Op::Const: return "af_const(" + *konst(static_cast<int>(&n - e.nodes.data())) + ")";
-    case Op::VarX: return std::string("X");
-    case Op::VarY: return std::string("Y");
-    case Op::VarZ: return std::string("Z");
-    case Op::Neg: return "af_neg(" + v(n.a) + ")";
-    case Op::Add: return "af_add(" + v(n.a) + ", " + v(n.b) + ")";
-    case Op::Sub: return "af_sub(" + v(n.a) + ", " + v(n.b) + ")";
-    case Op::Mul:
-      if (auto k = konst(n.a)) return "af_scale(" + v(n.b) + ", " + *k + ")";
-      if (auto k = konst(n.b)) return "af_scale(" + v(n.a) + ", " + *k + ")";
-      if (n.a == n.b) return "af_sq(" + v(n.a) + ")";
-      return "af_mul(" + v(n.a) + ", " + v(n.b) + ")";
-    case Op::PowI:  // (af_powi's error bound is linear in n: small n only)
-      if (n.n < 0 || n.n > 64) return std::nullopt;
-      return codegen::pow_call(codegen::PowKind::Affine, n.n, v(n.a), defs);
-    case Op::Div:
-    case Op::Pow:
-    case Op::Sqrt:
-    case Op::Exp:
-    case Op::Log:
-    case Op::Sin:
-    case Op::Cos:
-    case Op::Tan:
-    case Op::Atan:
-    case Op::Abs:
-    case Op::Min:
-    case Op::Max: return std::nullopt;
-  }
-  return std::nullopt;
-}
-
-std::string generate_affine_evaluator(const Expr& e) {
-  if (!affine_supported(e)) throw Error(ErrorKind::Internal, "the affine evaluator does not take: " + e.formula);
-  std::ostringstream os;
-  std::string defs;
-  os << "AF bc_f_affine(AF X, AF Y, AF Z) {\n";
-  for (size_t i = 0; i < e.nodes.size(); ++i)  // (a node without a rule is unreachable: affine_supported)
-    os << "  AF v" << i << " = " << affine_node(e, e.nodes[i], defs).value_or("AF(0.0, AF_S(0.0), IV_INF)") << ";\n";
-  os << "  return v" << e.root << ";\n}\n";
-  return "// Generated from: " + e.formula + "\n" + defs + os.str();
-}
-}  // namespace
-
-bool affine_supported(const Expr& e) {
-  // Reachable nodes only (one pass from the root: the node order is an
-  // evaluation order), so a large formula costs linear time.
-  std::vector<char> live(e.nodes.size(), 0);
-  if (e.root >= 0) live[e.root] = 1;
-  for (size_t i = e.nodes.size(); i-- > 0;) {
-    if (!live[i]) continue;
-    const Node& n = e.nodes[i];
-    std::string defs;  // (not needed here)
-    if (!affine_node(e, n, defs)) return false;
-    if (n.a >= 0) live[n.a] = 1;
-    if (n.b >= 0) live[n.b] = 1;
-  }
-  return true;
-}
-
 std::string generate_evaluator(const Expr& e, Evaluator w) {
-  if (w == Evaluator::Affine) return generate_affine_evaluator(e);
+  if (w == Evaluator::Affine) return codegen::generate_affine_evaluator(e);
   if (w == Evaluator::Interval || w == Evaluator::IntervalGradient)
     return codegen::generate_interval_evaluator(e, w == Evaluator::IntervalGradient);
   if (w == Evaluator::PointBound) return codegen::generate_point_bound_evaluator(e);
@@ -270,8 +197,12 @@ std::string assemble_shader(const Expr& e, const std::string& pass, const std::v
   }
   os << library_sections(std::string(embedded::source(lib_of(Evaluator::Interval))), iv_ops);
   for (Evaluator w : evaluators)
-    if (w != Evaluator::Interval && w != Evaluator::PointBound)
-      os << library_sections(std::string(embedded::source(lib_of(w))), ops);
+    if (w != Evaluator::Interval && w != Evaluator::PointBound) {
+      std::vector<std::string> w_ops = ops;
+      if (w == Evaluator::Affine)
+        for (std::string& n : codegen::affine_extra_sections(e)) w_ops.push_back(std::move(n));
+      os << library_sections(std::string(embedded::source(lib_of(w))), w_ops);
+    }
   // The point bound falls back to the interval evaluator, so follows it.
   auto at = [&](Evaluator w) { return std::find(evaluators.begin(), evaluators.end(), w) - evaluators.begin(); };
   if (at(Evaluator::PointBound) < static_cast<long>(evaluators.size()) && at(Evaluator::Interval) > at(Evaluator::PointBound))

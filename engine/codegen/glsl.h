@@ -11,8 +11,8 @@
 //                                                 interval evaluation), else bc_f_interval on
 //                                                 [p, p]; the mean-value form's centre value.
 //                                                 Needs Interval listed before it.
-//   AF    bc_f_affine(AF X, AF Y, AF Z)           the affine form of F (shaders/lib/affine.glsl),
-//                                                 for the formulas affine_supported() takes
+//   AF    bc_f_affine(AF X, AF Y, AF Z)           the affine form of F (shaders/lib/affine.glsl,
+//                                                 engine/codegen/affine_emit.cpp)
 // and assembles a compute shader from fragments: the version and defines, the
 // shared header (shaders/common/types.h), the op library sections the formula
 // uses (shaders/lib/*.glsl), the generated evaluators, and the pass's main.
@@ -31,16 +31,19 @@ struct ShaderOptions {
   // formulas defer their rounding to one widening of the result and the
   // other ops use the cheaper per-op widening (shaders/lib/interval.glsl).
   bool widen_exact = false;
-  // Polynomial formulas take the affine form where the beam caster needs a
-  // tight enclosure (its casts, shading's search: shaders/lib/affine.glsl);
-  // false: the mean-value form, as other formulas do.
+  // Formulas take the affine form where the beam caster needs a tight
+  // enclosure (its casts, shading's search: shaders/lib/affine.glsl);
+  // false: the mean-value form.
   bool affine = true;
   std::vector<std::pair<std::string, std::string>> defines;
 };
 
 // Whether the affine evaluator takes the formula (AF bc_f_affine(AF X, AF Y,
-// AF Z), shaders/lib/affine.glsl): +, -, *, integer powers >= 0, constants.
+// AF Z), shaders/lib/affine.glsl): every op of the table has a rule.
 bool affine_supported(const Expr& e);
+// Whether it takes it with the polynomial rules alone (+, -, *, integer
+// powers 0..64, constants: no range tests, no domains).
+bool affine_polynomial(const Expr& e);
 
 // The generated body of one evaluator (a GLSL function definition).
 std::string generate_evaluator(const Expr& e, Evaluator which);

@@ -85,10 +85,12 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   auto into = [](std::unique_ptr<vk::Kernel>& slot) {
     return [&slot](std::unique_ptr<vk::Kernel> k) { slot = std::move(k); };
   };
-  // The casts' enclosure: a polynomial's affine form, intersected with the
-  // natural extension, on every grid; else the mean-value form on the
-  // narrow beams' grids and the natural extension on the others.
-  affine_ = so.affine && affine_supported(e);
+  // The casts' enclosure: the affine form (every op has a rule), intersected
+  // with the natural extension, on every grid; else the mean-value form on
+  // the narrow beams' grids and the natural extension on the others. A
+  // model past kMeanValueMaxNodes keeps the natural extension unless it is
+  // a polynomial (the other ops' rules are many times a product's code).
+  affine_ = so.affine && affine_supported(e) && (affine_polynomial(e) || e.nodes.size() <= kMeanValueMaxNodes);
   // A model past kMeanValueMaxNodes takes the natural extension alone: the
   // interval gradient is the costliest evaluator to compile, faster than
   // linearly in its size (docs/platform.md), and carried by three
