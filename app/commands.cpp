@@ -99,8 +99,8 @@ const char* const kRenderUsage =
     "       beamcast render SCENE|FOLDER ... [--out-dir DIR] [--exr-dir DIR] [--stats-dir DIR] [the flags above]\n"
     "  --out-dir, --exr-dir, --stats-dir  NAME.png, NAME.exr, NAME.json per scene (NAME: its file's name);\n"
     "                   several scenes or a folder make a batch: a failed scene is reported, the rest go on\n"
-    "  --form F         beam: a polynomial's tight enclosure, its affine form (default) or the\n"
-    "                   mean-value form that other formulas use\n"
+    "  --form F         beam: the tight enclosure, the affine form (default) or the mean-value\n"
+    "                   form\n"
     "  --help-knobs-markdown  the table of the knobs below in Markdown (the README's)\n"
     "quality knobs (each overrides the scene's [render] key of the same name, - as _):\n";
 

@@ -44,7 +44,7 @@ const RuleCase kRules[] = {
     {"csg", "max(sqrt(x^2 + y^2 + z^2) - 1, 0.7 - sqrt((x - 0.5)^2 + y^2 + z^2))", 2, 0},
     {"sqrt", "sqrt(x) + sqrt(y*y + z*z) - sqrt(x*y)", 4, 2},
     {"sqrt_edge", "sqrt(x - 1) + sqrt(1e-30*y) + sqrt(z*z)", 2, 0},
-    {"exp", "exp(x) - exp(2*y - z)", 30, 2, "exp(x) - x + 0*y*z", 1},
+    {"exp", "exp(x) - exp(2*y - z)", 30, 3, "exp(x) - x + 0*y*z", 1},
     {"exp_blend", "exp(-4*(x*x + y*y)) + exp(-4*((x - 0.5)^2 + z*z)) - 0.5", 3, 0},
     {"log", "log(x) - log(y*y + z)", 4, 2, "log(x) - x + 0*y*z", 2},
     {"rcp", "1/x + y/(z - 1) - 3/(x*y)", 3, 2},
@@ -211,11 +211,22 @@ TEST_P(DeviceAffineRules, ExactValueLiesInTheFormAlongSegments) {
   test::expect_no_validation();
 }
 
+INSTANTIATE_TEST_SUITE_P(EveryRule, DeviceAffineRules, ::testing::Range(0, static_cast<int>(std::size(kRules))),
+                         [](const auto& p) { return std::string(kRules[p.param].name); });
+
 // Without the error term its rules rest on, the form misses exact values:
 // the term is necessary, and the test above can see it go.
-TEST_P(DeviceAffineRules, DroppingItsErrorTermFails) {
+std::vector<int> drop_cases() {
+  std::vector<int> idx;
+  for (int i = 0; i < static_cast<int>(std::size(kRules)); ++i)
+    if (kRules[i].drop != 0) idx.push_back(i);
+  return idx;
+}
+
+class DeviceAffineErrorTerms : public ::testing::TestWithParam<int> {};
+
+TEST_P(DeviceAffineErrorTerms, DroppingOneFails) {
   const RuleCase& c = kRules[GetParam()];
-  if (c.drop == 0) GTEST_SKIP() << "no term of its own to drop";
   ShaderOptions so;
   so.defines.emplace_back("BC_AF_DROP", std::to_string(c.drop));
   const char* f = c.cancelling ? c.cancelling : c.formula;
@@ -230,7 +241,7 @@ TEST_P(DeviceAffineRules, DroppingItsErrorTermFails) {
   test::expect_no_validation();
 }
 
-INSTANTIATE_TEST_SUITE_P(EveryRule, DeviceAffineRules, ::testing::Range(0, static_cast<int>(std::size(kRules))),
+INSTANTIATE_TEST_SUITE_P(EveryRule, DeviceAffineErrorTerms, ::testing::ValuesIn(drop_cases()),
                          [](const auto& p) { return std::string(kRules[p.param].name); });
 
 // Formulas that cancel themselves: the natural extension's width grows with

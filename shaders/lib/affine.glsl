@@ -226,18 +226,23 @@ AF af_cvx(AF x, vec2 A, float al, vec2 Fa, vec2 Fb, float t, vec2 Ft, vec2 Dt, b
 }
 
 //@section taylor needs lin
-// f over A = m +- h, with f'(m) within de of al and |f''| <= m2 on A: by
-// Taylor's theorem f(x) - al x lies in f(m) - al m +- (de h + m2 h^2 / 2).
-// Fm: an enclosure of f(m).
-AF af_taylor(AF x, vec2 A, float m, vec2 Fm, float al, float de, float m2) {
+// f over A = m +- h, with f'(m) within de of al and f'' in M2 on A: by
+// Taylor's theorem f(x) - al x lies in f(m) - al m +- de h plus
+// [min(M2.x, 0), max(M2.y, 0)] h^2 / 2, one-sided where f'' keeps a sign
+// (then as tight as Chebyshev's line to first order). Fm: f(m)'s enclosure.
+AF af_taylor(AF x, vec2 A, float m, vec2 Fm, float al, float de, vec2 M2) {
   float h = iv_radius(A, m);
   vec2 E = i_sub(Fm, i_mul_s(vec2(m), al));
 #if BC_AF_DROP == 3  // the second-order term
-  m2 = 0.0;
+  M2 = vec2(0.0);
 #endif
-  float q = upw(de * h + (0.5 * m2) * (h * h), 6.0, 0.0);
-  float z = 0.5 * E.x + 0.5 * E.y;
-  return af_lin(x, al, z, upw(iv_radius(E, z) + q, 1.0, 0.0));
+  // The offsets are sums of nonnegative terms, rounded up, so that each end
+  // is one rounding of E's (no cancellation inside the bound).
+  float hh = upw(0.5 * h * h, 2.0, 0.0), q = de * h;
+  float dl = upw(q + max(-M2.x, 0.0) * hh, 3.0, 0.0), dh = upw(q + max(M2.y, 0.0) * hh, 3.0, 0.0);
+  float lo = dnw(E.x - dl, 1.0, 0.0), hi = upw(E.y + dh, 1.0, 0.0);
+  float z = 0.5 * lo + 0.5 * hi;
+  return af_lin(x, al, z, iv_radius(vec2(lo, hi), z));
 }
 
 //@section relu needs lin
@@ -326,18 +331,19 @@ AF af_sqrt(AF x, vec2 X, out vec2 H) {
   return af_pick(l, H);
 }
 
-//@section exp needs cvx
-// Convex: the secant (e^b - e^a) / (b - a), tangent where e^t = al; on a
-// range too narrow for the secant's cancellation, e^m at the middle.
+//@section exp needs taylor
+// exp'' = exp lies in H, exp's interval over A: Taylor's line at the
+// middle, one-sided (two exp evaluations where Chebyshev's line takes six,
+// and as tight to first order). al: the middle's enclosure's centre, within
+// its width of exp(m).
 AF af_exp(AF x, vec2 X, out vec2 H) {
   vec2 A = af_meet(af_range(x), X);
   H = i_exp(A);
   if (!(A.x > -IV_INF && A.y < 88.0)) return af_hull(H);
-  float w = A.y - A.x, m = 0.5 * A.x + 0.5 * A.y;
-  float al = w > 1.0 / 1024.0 ? (exp(A.y) - exp(A.x)) / w : exp(m);
-  float t = al > 0.0 ? clamp(log(al), A.x, A.y) : m;
-  vec2 Ft = i_exp(vec2(t));
-  return af_pick(af_cvx(x, A, al, i_exp(vec2(A.x)), i_exp(vec2(A.y)), t, Ft, Ft, true), H);
+  float m = 0.5 * A.x + 0.5 * A.y;
+  vec2 Fm = i_exp(vec2(m));
+  float al = 0.5 * Fm.x + 0.5 * Fm.y;
+  return af_pick(af_taylor(x, A, m, Fm, al, upw(Fm.y - Fm.x, 1.0, 0.0), H), H);
 }
 
 //@section log needs cvx
@@ -384,7 +390,7 @@ AF af_rcp(AF x, vec2 X, out vec2 H) {
 // product and af_exp, as the interval evaluator composes i_pow.)
 
 //@section sin needs taylor
-// sin'' = -sin, so |f''| on A is at most sin's magnitude over A.
+// sin'' = -sin, so f'' on A lies in -H (cos likewise).
 AF af_sin(AF x, vec2 X, out vec2 H) {
   vec2 A = af_meet(af_range(x), X);
   H = i_sin(A);
@@ -392,7 +398,7 @@ AF af_sin(AF x, vec2 X, out vec2 H) {
   float m = 0.5 * A.x + 0.5 * A.y;
   vec2 sc = iv_sincos(m);
   vec2 Fm = vec2(dnw(sc.x, 1.0, IV_TRIG_ERR), upw(sc.x, 1.0, IV_TRIG_ERR));
-  return af_pick(af_taylor(x, A, m, Fm, sc.y, IV_TRIG_ERR, iv_mag(H)), H);
+  return af_pick(af_taylor(x, A, m, Fm, sc.y, IV_TRIG_ERR, -H.yx), H);
 }
 
 //@section cos needs taylor
@@ -403,7 +409,7 @@ AF af_cos(AF x, vec2 X, out vec2 H) {
   float m = 0.5 * A.x + 0.5 * A.y;
   vec2 sc = iv_sincos(m);
   vec2 Fm = vec2(dnw(sc.y, 1.0, IV_TRIG_ERR), upw(sc.y, 1.0, IV_TRIG_ERR));
-  return af_pick(af_taylor(x, A, m, Fm, -sc.x, IV_TRIG_ERR, iv_mag(H)), H);
+  return af_pick(af_taylor(x, A, m, Fm, -sc.x, IV_TRIG_ERR, -H.yx), H);
 }
 
 //@section atan needs taylor
@@ -414,7 +420,7 @@ AF af_atan(AF x, vec2 X, out vec2 H) {
   H = i_atan(A);
   if (!(A.x > -IV_INF && A.y < IV_INF)) return af_hull(H);
   float m = 0.5 * A.x + 0.5 * A.y, al = 1.0 / (1.0 + m * m);
-  return af_pick(af_taylor(x, A, m, i_atan(vec2(m)), al, 8.0 * IV_EPS * al + IV_MINN, 0.65), H);
+  return af_pick(af_taylor(x, A, m, i_atan(vec2(m)), al, 8.0 * IV_EPS * al + IV_MINN, vec2(-0.65, 0.65)), H);
 }
 
 //@section tan needs lin
