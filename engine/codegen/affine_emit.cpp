@@ -58,19 +58,35 @@ bool polynomial_node(const Node& n) {
   return false;
 }
 
-// Whether the op's rule takes its arguments' intervals (every rule past
-// the polynomial ones: they test and clip the argument's range).
-bool needs_intervals(const Node& n) { return !polynomial_node(n); }
+// Whether the op's rule takes its arguments' intervals: the rules that
+// test a domain's edge or a sign (exp, the trig rules and large powers
+// take the form's range alone; their own interval is still there).
+bool needs_arg_intervals(const Node& n) {
+  switch (n.op) {
+    case Op::Div:
+    case Op::Pow:
+    case Op::Sqrt:
+    case Op::Log:
+    case Op::Abs:
+    case Op::Min:
+    case Op::Max: return true;
+    case Op::PowI: return n.n < 0 && n.n >= -kAffinePowMax;
+    default: return false;
+  }
+}
 
-// The statements of one node: its form vN and, where `iv` (an argument of
-// a rule, or of a node that has one), its interval iN. Nothing where the
-// op has no rule.
-std::optional<std::string> affine_node(const Expr& e, int i, bool iv, std::string& defs) {
+// The statements of node i: its form vN and, where has_iv[i] (an argument
+// of a rule that takes intervals, or of a node that has one), its
+// interval iN. Nothing where the op has no rule.
+std::optional<std::string> affine_node(const Expr& e, int i, const std::vector<char>& has_iv, std::string& defs) {
   const Node& n = e.nodes[i];
+  const bool iv = has_iv[i] != 0;
   const std::string N = std::to_string(i), v = "v" + N, I = "i" + N;
   auto va = [&] { return "v" + std::to_string(n.a); };
   auto vb = [&] { return "v" + std::to_string(n.b); };
   auto ia = [&] { return "i" + std::to_string(n.a); };
+  // The argument's interval where it has one, else what stands for it.
+  auto ia_or = [&](const std::string& none) { return has_iv[n.a] ? ia() : none; };
   auto ib = [&] { return "i" + std::to_string(n.b); };
   // A constant node's (middle, radius) and its interval, if it is one.
   auto konst = [&](int k) -> std::optional<std::string> {
@@ -127,7 +143,8 @@ std::optional<std::string> affine_node(const Expr& e, int i, bool iv, std::strin
         return "  AF w" + N + " = " + codegen::pow_call(codegen::PowKind::Affine, -n.n, va(), defs) + ";\n" +
                rule("af_rcp(w" + N + ", " + codegen::pow_call(codegen::PowKind::Interval, -n.n, ia(), defs));
       // Past af_powi's range: the power's interval, an independent term.
-      return "  vec2 " + I + " = " + codegen::pow_call(codegen::PowKind::Interval, n.n, ia(), defs) + ";\n  AF " + v +
+      return "  vec2 " + I + " = " +
+             codegen::pow_call(codegen::PowKind::Interval, n.n, ia_or("af_range(" + va() + ")"), defs) + ";\n  AF " + v +
              " = af_hull(" + I + ");\n";
     case Op::Pow: {  // exp(y log x), as i_pow
       std::string s = "  vec2 l" + N + ";\n  AF w" + N + " = af_log(" + va() + ", " + ia() + ", l" + N + ");\n";
@@ -142,7 +159,7 @@ std::optional<std::string> affine_node(const Expr& e, int i, bool iv, std::strin
     case Op::Cos:
     case Op::Tan:
     case Op::Atan:
-    case Op::Abs: return rule("af_" + std::string(info(n.op).name) + "(" + va() + ", " + ia());
+    case Op::Abs: return rule("af_" + std::string(info(n.op).name) + "(" + va() + ", " + ia_or("IV_ENTIRE"));
     case Op::Min:
     case Op::Max:
       return rule("af_" + std::string(info(n.op).name) + "(" + va() + ", " + vb() + ", " + ia() + ", " + ib());
@@ -171,7 +188,8 @@ bool affine_supported(const Expr& e) {
   bool ok = true;
   for_reachable(e, [&](const Node& n) {
     std::string defs;  // (not needed here)
-    ok = ok && affine_node(e, static_cast<int>(&n - e.nodes.data()), false, defs).has_value();
+    ok = ok && affine_node(e, static_cast<int>(&n - e.nodes.data()), std::vector<char>(e.nodes.size(), 0), defs)
+                   .has_value();
   });
   return ok;
 }
@@ -205,16 +223,19 @@ std::string generate_affine_evaluator(const Expr& e) {
   std::string defs;
   os << "AF bc_f_affine(AF X, AF Y, AF Z) {\n";
   if (domain) os << "  bc_empty = false;\n";
-  // Which nodes carry an interval: the arguments of rules, and theirs.
+  // Which nodes carry an interval: the arguments of the rules that take
+  // them, and the arguments of a polynomial node that carries one (a
+  // rule's own interval is its op's over the range it took).
   std::vector<char> iv(e.nodes.size(), 0);
   for (size_t i = e.nodes.size(); i-- > 0;) {
     const Node& n = e.nodes[i];
-    if (!iv[i] && !needs_intervals(n)) continue;
+    if (!needs_arg_intervals(n) && !(iv[i] && polynomial_node(n))) continue;
     if (n.a >= 0) iv[n.a] = 1;
     if (n.b >= 0) iv[n.b] = 1;
   }
   for (size_t i = 0; i < e.nodes.size(); ++i)  // (a node without a rule is unreachable: affine_supported)
-    os << affine_node(e, static_cast<int>(i), iv[i] != 0, defs).value_or("  AF v" + std::to_string(i) + " = AF(0.0, AF_S(0.0), IV_INF);\n");
+    os << affine_node(e, static_cast<int>(i), iv, defs)
+              .value_or("  AF v" + std::to_string(i) + " = AF(0.0, AF_S(0.0), IV_INF);\n");
   if (domain) os << "  return bc_empty ? AF(0.0, AF_S(0.0), -IV_INF) : v" << e.root << ";\n}\n";
   else os << "  return v" << e.root << ";\n}\n";
   return "// Generated from: " + e.formula + "\n" + defs + os.str();
