@@ -7,6 +7,9 @@
 // gradient it is built from).
 #include <gtest/gtest.h>
 
+#include <map>
+#include <string>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -23,6 +26,7 @@ struct Case {
   const char* name;
   const char* formula;
   float scale;  // boxes are drawn mostly inside [-scale, scale]^3
+  std::map<std::string, double> params = {};  // [params]: leaves read from the parameter buffer
 };
 
 // Every op of engine/ops/ops.h, alone and composed, and the surfaces.
@@ -98,6 +102,21 @@ const Case kCases[] = {
     {"powi_giant_65537", "x^65537 - y^65536 + z^-65537", 1.0f},
     {"powi_giant_max", "x^1073741824 - y^-1073741824 + z^1073741823", 1.0f},
     {"powi_giant_near_one", "(x + 1)^65537 - (y - 1)^-1000 + (z + 1)^-1073741823", 0.001f},
+    // Parameters as leaves (expr.h ParamSlots): the gallery's uses, slots
+    // inside every kind of op, a slot's value not a float (0.4^2, 1/3), a
+    // denormal one (moved outward on the host) and one past deferred
+    // rounding's input bound T (the per-op code serves), and an exponent
+    // (folded at parse time).
+    {"torus_params", "(x^2 + y^2 + z^2 + R^2 - r^2)^2 - 4*R^2*(x^2 + y^2)", 2, {{"R", 1.0}, {"r", 0.4}}},
+    {"kummer_params",
+     "(x^2 + y^2 + z^2 - mu2)^2 - ((3*mu2 - 1)/(3 - mu2))*(1 - z - sqrt(2)*x)*(1 - z + sqrt(2)*x)*"
+     "(1 + z + sqrt(2)*y)*(1 + z - sqrt(2)*y)",
+     3, {{"mu2", 1.3}}},
+    {"blobs_params", "exp(-a*((x - cx)^2 + y^2 + z^2)) + exp(-a*((x + cx)^2 + y^2 + z^2)) - T", 3,
+     {{"a", 3.0}, {"cx", 0.45}, {"T", 0.4}}},
+    {"param_ops", "sqrt(x^2 + a) - b/y + sin(c*z) + log(abs(x) + a/3) + min(x, b) * max(y, -c) + atan(z - d)", 4,
+     {{"a", 0.1}, {"b", -1.0 / 3.0}, {"c", 7.0}, {"d", 1e-3}}},
+    {"param_tiny_huge", "s*x^2 + y^2 - z*h + (x*y - g)^n", 2, {{"s", 1e-40}, {"h", 1e20}, {"g", -1e-42}, {"n", 3}}},
 };
 
 constexpr int kBoxes = 4096;       // per case and widening mode
@@ -159,7 +178,7 @@ class DeviceSoundness : public ::testing::TestWithParam<std::tuple<int, bool, bo
 TEST_P(DeviceSoundness, ExactValueLiesInTheDeviceInterval) {
   const Case& c = kCases[std::get<0>(GetParam())];
   bool exact = std::get<1>(GetParam()), mean_value = std::get<2>(GetParam());
-  Expr e = parse(c.formula);
+  Expr e = parse(c.formula, c.params);
   ShaderOptions so;
   so.widen_exact = exact;
   DeviceEvaluator ev(test::device(), e, mean_value ? Evaluator::IntervalGradient : Evaluator::Interval, so);
@@ -213,7 +232,7 @@ INSTANTIATE_TEST_SUITE_P(AllOpsAndSurfaces, DeviceSoundness,
 std::vector<int> affine_cases() {
   std::vector<int> idx;
   for (int i = 0; i < static_cast<int>(std::size(kCases)); ++i)
-    if (affine_supported(parse(kCases[i].formula))) idx.push_back(i);
+    if (affine_supported(parse(kCases[i].formula, kCases[i].params))) idx.push_back(i);
   return idx;
 }
 
@@ -221,7 +240,7 @@ class DeviceAffineSoundness : public ::testing::TestWithParam<int> {};
 
 TEST_P(DeviceAffineSoundness, ExactValueLiesInTheFormOverBoxes) {
   const Case& c = kCases[GetParam()];
-  Expr e = parse(c.formula);
+  Expr e = parse(c.formula, c.params);
   DeviceEvaluator ev(test::device(), e, Evaluator::Affine);
   std::mt19937 rng(777u + static_cast<unsigned>(GetParam()));
   std::vector<Box> boxes = random_boxes(rng, c.scale);
@@ -252,7 +271,7 @@ TEST_P(DeviceAffineSoundness, ExactValueLiesInTheFormOverBoxes) {
 
 TEST_P(DeviceAffineSoundness, ExactValueLiesInTheFormAlongSegments) {
   const Case& c = kCases[GetParam()];
-  Expr e = parse(c.formula);
+  Expr e = parse(c.formula, c.params);
   DeviceEvaluator ev(test::device(), e, Evaluator::Affine, {}, false, false, true);
   std::mt19937 rng(991u + static_cast<unsigned>(GetParam()));
   std::uniform_real_distribution<float> u(-1.0f, 1.0f), u01(0.0f, 1.0f);
@@ -310,7 +329,7 @@ class DeviceGradientSoundness : public ::testing::TestWithParam<std::tuple<int, 
 TEST_P(DeviceGradientSoundness, DerivativesLieInTheDeviceEnclosures) {
   const Case& c = kCases[std::get<0>(GetParam())];
   bool exact = std::get<1>(GetParam());
-  Expr e = parse(c.formula);
+  Expr e = parse(c.formula, c.params);
   ShaderOptions so;
   so.widen_exact = exact;
   DeviceEvaluator ev(test::device(), e, Evaluator::IntervalGradient, so, false, true);
@@ -370,7 +389,7 @@ class DevicePointBound : public ::testing::TestWithParam<int> {};
 
 TEST_P(DevicePointBound, ExactValueLiesInTheBoundNoWiderThanTheIntervalOne) {
   const Case& c = kCases[GetParam()];
-  Expr e = parse(c.formula);
+  Expr e = parse(c.formula, c.params);
   ShaderOptions so;
   DeviceEvaluator pb(test::device(), e, Evaluator::PointBound, so), iv(test::device(), e, Evaluator::Interval, so);
 

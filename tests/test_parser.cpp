@@ -327,18 +327,31 @@ TEST(ParserNumbers, ValidFormsAndTheirValues) {
   }
 }
 
-TEST(ParserPrecedence, ParamsAreSubstituted) {
+int count_op(const Expr& e, Op op);  // (the DAG's section, below)
+
+TEST(ParserPrecedence, ParamsAreLeavesWithTheirValuesInTheExpr) {
   Expr e = parse("x^2 + y^2 + z^2 - R^2", {{"R", 1.5}});
   EXPECT_EQ(eval_point(e, 1, 1, 0), 2.0 - 2.25);
-  // The parameter's square is folded into one exact constant.
-  int consts = 0;
-  for (const Node& n : e.nodes)
-    if (n.op == Op::Const) {
-      ++consts;
-      EXPECT_EQ(n.lo, 2.25);
-      EXPECT_EQ(n.hi, 2.25);
-    }
-  EXPECT_EQ(consts, 1);
+  // The parameter is a leaf, not folded into a constant: its square is a
+  // node of the DAG, one parameter slot whose value the host folds.
+  EXPECT_EQ(count_op(e, Op::Const), 0) << to_string(e);
+  ASSERT_EQ(count_op(e, Op::Param), 1) << to_string(e);
+  EXPECT_EQ(e.param_names, std::vector<std::string>{"R"});
+  EXPECT_EQ(e.param_values, std::vector<double>{1.5});
+  const ParamSlots slots = param_slots(e);
+  ASSERT_EQ(slots.nodes.size(), 1u);
+  EXPECT_EQ(e.nodes[slots.nodes[0]].op, Op::PowI);
+  const std::vector<Interval> v = slot_values(e, slots);
+  EXPECT_EQ(v.at(0).lo, 2.25);
+  EXPECT_EQ(v.at(0).hi, 2.25);
+  // Hash-consing treats a parameter as a leaf: R*R and R^2 of one R share it.
+  Expr shared = parse("R*x + R*y + S", {{"R", 2.0}, {"S", 1.0}});
+  EXPECT_EQ(count_op(shared, Op::Param), 2) << to_string(shared);
+  // In an exponent a parameter's value is folded (an integer power or a real one).
+  Expr pw = parse("x^n + y", {{"n", 3.0}});
+  EXPECT_EQ(count_op(pw, Op::PowI), 1) << to_string(pw);
+  EXPECT_EQ(count_op(pw, Op::Param), 0) << to_string(pw);
+  EXPECT_TRUE(pw.param_structural.at(0));
 
   Expr torus = parse("(x^2 + y^2 + z^2 + R^2 - r^2)^2 - 4*R^2*(x^2 + y^2)", {{"R", 1.0}, {"r", 0.4}});
   auto torus_d = [](double x, double y, double z) {
@@ -960,6 +973,7 @@ TEST(CpuIntervalSoundness, SingleOpsOnAdversarialBoxes) {
           case Op::Min: v = std::fmin(pa, pb); break;
           case Op::Max: v = std::fmax(pa, pb); break;
           case Op::Const:
+          case Op::Param:
           case Op::VarX:
           case Op::VarY:
           case Op::VarZ: break;

@@ -13,6 +13,10 @@ namespace beamcast::codegen {
 
 // What both emitters share: the stream they write to, the numbering of
 // the names they declare (t0, t1, ...), and library calls returning IG.
+// The GLSL of parameter slot k's entry in the parameter buffer (a vec4:
+// lo, hi, mid, radius; shaders/common/types.h kParamSlotBase).
+std::string slot_ref(int k);
+
 class EmitterBase {
  public:
   // A library call returning IG; its fields become quantities.
@@ -35,12 +39,16 @@ class EmitterBase {
 // emitters (E: Emitter with quantities Q and nodes G, or DeferredEmitter
 // with DQ and DG): v[i] is node i's value and gradient. False where the
 // emitter does not take an op (the deferred one: not polynomial).
+// A parameter slot (expr.h ParamSlots) is a leaf here, em.slot(k): its
+// value is read from the parameter buffer, its gradient is 0, and the
+// nodes inside it are not walked.
 template <class E, class QT, class GT>
 bool walk_chain_rule(const Expr& e, bool gradient, E& em, std::vector<GT>& v) {
+  const ParamSlots slots = param_slots(e);
   std::vector<bool> live(e.nodes.size(), false);
   live[e.root] = true;
   for (size_t i = e.nodes.size(); i-- > 0;)
-    if (live[i]) {
+    if (live[i] && slots.slot_of_node[i] < 0) {
       if (e.nodes[i].a >= 0) live[e.nodes[i].a] = true;
       if (e.nodes[i].b >= 0) live[e.nodes[i].b] = true;
     }
@@ -49,6 +57,10 @@ bool walk_chain_rule(const Expr& e, bool gradient, E& em, std::vector<GT>& v) {
     const Node& n = e.nodes[i];
     GT& r = v[i];
     for (QT& d : r.d) d = QT::constant({0.0, 0.0});
+    if (slots.slot_of_node[i] >= 0) {
+      r.v = em.slot(slots.slot_of_node[i]);
+      continue;
+    }
     const GT* a = n.a >= 0 ? &v[n.a] : nullptr;
     const GT* b = n.b >= 0 ? &v[n.b] : nullptr;
     switch (n.op) {

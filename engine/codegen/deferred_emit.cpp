@@ -129,6 +129,24 @@ class DeferredEmitter : public EmitterBase {
     q.exact = true;
     return q;
   }
+  // A parameter slot. In intervals its float enclosure, exact like an
+  // input (the host flushes its denormal end points outward); in the point
+  // arithmetic its nearest float, one rounding like a constant's (the host
+  // checks |c - c~| <= 2^-24 |c~| for every slot: the header's x). Its
+  // magnitude is at most T: the evaluator takes this body only where the
+  // header's largest slot magnitude (y) is (slot_guard).
+  DQ slot(int k) {
+    const std::string n = std::to_string(next_++);
+    const std::string ref = slot_ref(k);
+    if (point_) os_ << "  float t" << n << " = " << ref << ".z;\n  float m" << n << " = u_mag_p(t" << n << ");\n";
+    else os_ << "  vec2 t" << n << " = " << ref << ".xy;\n  float m" << n << " = u_mag(t" << n << ");\n";
+    DQ q;
+    q.var = "t" + n;
+    q.mag = "m" + n;
+    q.mag_at_t = t_;
+    q.exact = !point_;
+    return q;
+  }
   DQ emit(const std::string& expr, const std::string& mag_expr, int depth, double mag_at_t) {
     // out()'s widening factor (d + 2) u holds for d < 2000 only: deeper
     // formulas keep the per-op rounding.
@@ -323,7 +341,7 @@ bool emit_deferred(const Expr& e, bool gradient, bool point, int log2_t, std::os
 }
 }  // namespace
 
-std::string deferred_body(const Expr& e, bool gradient, bool point, std::string* defs) {
+std::string deferred_body(const Expr& e, bool gradient, bool point, std::string* defs, std::string* slot_guard) {
   int best = -1;
   std::string body, best_defs;
   for (int k = 10; k <= 60; k += 2) {  // T = 2^10 .. 2^60
@@ -338,6 +356,13 @@ std::string deferred_body(const Expr& e, bool gradient, bool point, std::string*
   }
   if (best < 0) return "";
   *defs += best_defs;
+  // The body holds for slots up to T in magnitude (DeferredEmitter::slot);
+  // past it, and in the point arithmetic where a slot's nearest float is
+  // not within one rounding, the per-op code serves.
+  if (slot_guard) {
+    std::string g = "bc_param[0].y <= " + float_lit(static_cast<float>(std::ldexp(1.0, best)));
+    *slot_guard = point ? "bc_param[0].x != 0.0 && " + g : g;
+  }
   return body;
 }
 

@@ -2,13 +2,17 @@
 #include "codegen/glsl.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <optional>
 #include <set>
 #include <sstream>
 
+#include "codegen/chain_rule.h"
 #include "codegen/embedded.h"
 #include "codegen/interval_emit.h"
 #include "codegen/powers.h"
+#include "shaders/common/types.h"
 #include "util/error.h"
 
 namespace beamcast {
@@ -72,18 +76,27 @@ namespace {
 // One node of the affine evaluator: its GLSL expression (one library call),
 // or nothing where the op has no affine rule. A product with a constant
 // scales by the constant's float middle and radius.
-std::optional<std::string> affine_node(const Expr& e, const Node& n, std::string& defs) {
+// A parameter slot is a constant whose (middle, radius) the host computes
+// as konst below does (param_buffer_data).
+std::optional<std::string> affine_node(const Expr& e, const ParamSlots& ps, const Node& n, std::string& defs) {
   auto v = [](int i) { return "v" + std::to_string(i); };
-  // A constant node's (middle, radius) as GLSL literals, if it is one.
+  // A constant node's (middle, radius) as GLSL, if it is one.
   auto konst = [&](int i) -> std::optional<std::string> {
+    if (ps.slot_of_node[i] >= 0) {
+      const std::string ref = codegen::slot_ref(ps.slot_of_node[i]);
+      return ref + ".z, " + ref + ".w";
+    }
     const Node& c = e.nodes[i];
     if (c.op != Op::Const) return std::nullopt;
     float k = static_cast<float>(0.5 * (c.lo + c.hi));
     float kr = codegen::float_up(std::max(c.hi - static_cast<double>(k), static_cast<double>(k) - c.lo));
     return float_lit(k) + ", " + float_lit(kr);
   };
+  const int self = static_cast<int>(&n - e.nodes.data());
+  if (ps.slot_of_node[self] >= 0) return "af_const(" + *konst(self) + ")";
   switch (n.op) {
-    case Op::Const: return "af_const(" + *konst(static_cast<int>(&n - e.nodes.data())) + ")";
+    case Op::Const: return "af_const(" + *konst(self) + ")";
+    case Op::Param: return std::nullopt;  // (a slot, or inside one: never emitted)
     case Op::VarX: return std::string("X");
     case Op::VarY: return std::string("Y");
     case Op::VarZ: return std::string("Z");
@@ -118,9 +131,12 @@ std::string generate_affine_evaluator(const Expr& e) {
   if (!affine_supported(e)) throw Error(ErrorKind::Internal, "the affine evaluator does not take: " + e.formula);
   std::ostringstream os;
   std::string defs;
+  const ParamSlots ps = param_slots(e);
   os << "AF bc_f_affine(AF X, AF Y, AF Z) {\n";
   for (size_t i = 0; i < e.nodes.size(); ++i)  // (a node without a rule is unreachable: affine_supported)
-    os << "  AF v" << i << " = " << affine_node(e, e.nodes[i], defs).value_or("AF(0.0, AF_S(0.0), IV_INF)") << ";\n";
+    if (!ps.inside[i])
+      os << "  AF v" << i << " = " << affine_node(e, ps, e.nodes[i], defs).value_or("AF(0.0, AF_S(0.0), IV_INF)")
+         << ";\n";
   os << "  return v" << e.root << ";\n}\n";
   return "// Generated from: " + e.formula + "\n" + defs + os.str();
 }
@@ -129,13 +145,15 @@ std::string generate_affine_evaluator(const Expr& e) {
 bool affine_supported(const Expr& e) {
   // Reachable nodes only (one pass from the root: the node order is an
   // evaluation order), so a large formula costs linear time.
+  const ParamSlots ps = param_slots(e);
   std::vector<char> live(e.nodes.size(), 0);
   if (e.root >= 0) live[e.root] = 1;
   for (size_t i = e.nodes.size(); i-- > 0;) {
     if (!live[i]) continue;
     const Node& n = e.nodes[i];
     std::string defs;  // (not needed here)
-    if (!affine_node(e, n, defs)) return false;
+    if (!affine_node(e, ps, n, defs)) return false;
+    if (ps.slot_of_node[i] >= 0) continue;  // a constant here, whatever is inside
     if (n.a >= 0) live[n.a] = 1;
     if (n.b >= 0) live[n.b] = 1;
   }
@@ -153,12 +171,20 @@ std::string generate_evaluator(const Expr& e, Evaluator w) {
   const char* P = gradient ? "g_" : "p_";
   std::ostringstream os;
   std::string defs;
+  const ParamSlots ps = param_slots(e);
   os << T << (gradient ? " bc_f_gradient(vec3 p) {\n" : " bc_f_point(vec3 p) {\n");
   for (size_t i = 0; i < e.nodes.size(); ++i) {
     const Node& n = e.nodes[i];
+    if (ps.inside[i]) continue;  // folded into its slot on the host
     os << "  " << T << " v" << i << " = ";
+    if (ps.slot_of_node[i] >= 0) {  // the slot's float middle, as const_value takes a constant's
+      const std::string mid = codegen::slot_ref(ps.slot_of_node[i]) + ".z";
+      os << (gradient ? "vec4(" + mid + ", 0.0, 0.0, 0.0)" : mid) << ";\n";
+      continue;
+    }
     switch (n.op) {
       case Op::Const: os << const_value(n, gradient); break;
+      case Op::Param: throw Error(ErrorKind::Internal, "a parameter outside its slot");
       case Op::VarX:
       case Op::VarY:
       case Op::VarZ: os << leaf_value(n, gradient); break;
@@ -242,6 +268,43 @@ std::string library_sections(const std::string& lib, const std::vector<std::stri
   return out;
 }
 
+std::vector<float> param_buffer_data(const Expr& e) {
+  const ParamSlots ps = param_slots(e);
+  const std::vector<Interval> values = slot_values(e, ps);
+  std::vector<float> out(4 * (gpu::kParamSlotBase + values.size()), 0.0f);
+  const float kMinNormal = std::numeric_limits<float>::min();
+  bool point_ok = true;
+  float max_mag = 0.0f;
+  for (size_t k = 0; k < values.size(); ++k) {
+    const Interval c = values[k];
+    // Outward, as glsl() rounds a constant; a denormal end point is moved
+    // outward to 0 or the smallest normal, so that a device flushing
+    // denormals reads an enclosure still (deferred rounding takes a slot
+    // as exact).
+    float lo = codegen::float_down(c.lo), hi = codegen::float_up(c.hi);
+    if (lo != 0.0f && std::fabs(lo) < kMinNormal) lo = lo > 0.0f ? 0.0f : -kMinNormal;
+    if (hi != 0.0f && std::fabs(hi) < kMinNormal) hi = hi > 0.0f ? kMinNormal : -0.0f;
+    // The middle and radius as the point, gradient and affine evaluators
+    // take a constant's (const_value, affine_node's konst).
+    const float mid = static_cast<float>(0.5 * (c.lo + c.hi));
+    const float rad = codegen::float_up(std::max(c.hi - static_cast<double>(mid), static_cast<double>(mid) - c.lo));
+    // The deferred point arithmetic counts the middle as one rounding.
+    const double err = std::fmax(std::fabs(c.lo - mid), std::fabs(c.hi - mid));
+    if (!(err <= std::ldexp(std::fabs(static_cast<double>(mid)), -24)) || (mid != 0.0f && std::fabs(mid) < kMinNormal))
+      point_ok = false;
+    max_mag = std::fmax(max_mag, std::fmax(std::fabs(lo), std::fabs(hi)));
+    float* slot = &out[4 * (gpu::kParamSlotBase + k)];
+    slot[0] = lo;
+    slot[1] = hi;
+    slot[2] = mid;
+    slot[3] = rad;
+  }
+  out[0] = point_ok ? 1.0f : 0.0f;
+  out[1] = max_mag;
+  out[2] = static_cast<float>(values.size());
+  return out;
+}
+
 std::string assemble_shader(const Expr& e, const std::string& pass, const std::vector<Evaluator>& evaluators,
                             const ShaderOptions& opts) {
   check_float_constants(e);  // a constant past float range would be infinite on the device
@@ -255,6 +318,9 @@ std::string assemble_shader(const Expr& e, const std::string& pass, const std::v
   os << "#define BC_WIDEN_EXACT " << (opts.widen_exact ? 1 : 0) << "\n";
   for (const auto& [k, v] : opts.defines) os << "#define " << k << " " << v << "\n";
   os << embedded::source("common/types.h") << "\n";
+  // The parameter buffer, in every pass (types.h kParamSet): the generated
+  // evaluators read their slots there.
+  os << "layout(std430, set = kParamSet, binding = kParamBindSlots) readonly buffer BcParams { vec4 bc_param[]; };\n";
   // The interval library is always present: passes use its helpers, and the
   // interval-gradient library (and the mean-value form) is built on it.
   // The generated interval code may also negate and subtract

@@ -51,6 +51,12 @@ std::string generate_evaluator(const Expr& e, Evaluator which);
 std::string assemble_shader(const Expr& e, const std::string& pass, const std::vector<Evaluator>& evaluators,
                             const ShaderOptions& opts);
 
+// The parameter buffer's contents for e at e.param_values (set kParamSet,
+// binding kParamBindSlots of shaders/common/types.h): the header, then per
+// slot of param_slots(e) its float (lo, hi, mid, radius). Throws
+// slot_values' ParseError.
+std::vector<float> param_buffer_data(const Expr& e);
+
 // The library sections that `ops` need, in file order (exposed for tests).
 std::string library_sections(const std::string& lib_text, const std::vector<std::string>& ops);
 // The names of those sections (the closure of `ops` under "needs").

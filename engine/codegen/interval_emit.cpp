@@ -41,8 +41,11 @@
 #include "codegen/deferred_emit.h"
 #include "codegen/powers.h"
 #include "interval/interval.h"
+#include "shaders/common/types.h"
 
 namespace beamcast::codegen {
+
+std::string slot_ref(int k) { return "bc_param[" + std::to_string(k + static_cast<int>(gpu::kParamSlotBase)) + "]"; }
 
 std::string float_lit(float f) {
   uint32_t u;
@@ -142,6 +145,10 @@ class Emitter : public EmitterBase {
   }
   // What the shared walk (walk_chain_rule) asks of an emitter.
   Q input(int axis) const { return Q::glsl_var(axis == 0 ? "X" : axis == 1 ? "Y" : "Z"); }
+  // A parameter slot: its float enclosure, outward rounded on the host as
+  // glsl() rounds a constant; unknown here, so no product specialises on
+  // its sign.
+  Q slot(int k) const { return Q::glsl_var(slot_ref(k) + ".xy"); }
   Q add(const Q& a, const Q& b, bool subtract) { return subtract ? sub(a, b) : add(a, b); }
   static bool takes_powi(int) { return true; }  // i_powi takes any integer power
   Q powi(const Q& a, int n) {
@@ -170,9 +177,13 @@ std::string generate_interval_evaluator(const Expr& e, bool gradient) {
      << "  bc_empty = false;\n";
   // Deferred rounding where it applies, except with exact widening
   // (BC_WIDEN_EXACT), which keeps the per-op reference.
-  std::string defs;
-  const std::string deferred = deferred_body(e, gradient, false, &defs);
-  if (!deferred.empty()) os << "#if !BC_WIDEN_EXACT\n" << deferred << "#else\n";
+  std::string defs, guard;
+  const bool slots = !param_slots(e).nodes.empty();
+  const std::string deferred = deferred_body(e, gradient, false, &defs, &guard);
+  // With parameter slots the deferred body holds for some values only
+  // (deferred_body's guard): the per-op code follows it for the others.
+  if (!deferred.empty() && slots) os << "#if !BC_WIDEN_EXACT\n  if (" << guard << ") {\n" << deferred << "  }\n#endif\n";
+  else if (!deferred.empty()) os << "#if !BC_WIDEN_EXACT\n" << deferred << "#else\n";
   Emitter em(os);
   em.defs = defs;
   std::vector<G> v(e.nodes.size());
@@ -183,7 +194,7 @@ std::string generate_interval_evaluator(const Expr& e, bool gradient) {
        << em.glsl(root.d[2]) << ");\n";
   else
     os << "  return bc_empty ? IV_EMPTY : " << em.glsl(root.v) << ";\n";
-  if (!deferred.empty()) os << "#endif\n";
+  if (!deferred.empty() && !slots) os << "#endif\n";
   os << "}\n";
   return "// Generated from: " + e.formula + "\n" + em.defs + os.str();
 }
@@ -193,11 +204,13 @@ std::string generate_point_bound_evaluator(const Expr& e) {
   os << "vec2 bc_f_point_bound(vec3 p) {\n";
   // The point arithmetic where deferred rounding applies (a polynomial),
   // else, and with exact widening, the interval evaluator on the point.
-  std::string defs;
-  const std::string deferred = deferred_body(e, false, true, &defs);
-  if (!deferred.empty()) os << "#if !BC_WIDEN_EXACT\n" << deferred << "#else\n";
+  std::string defs, guard;
+  const bool slots = !param_slots(e).nodes.empty();
+  const std::string deferred = deferred_body(e, false, true, &defs, &guard);
+  if (!deferred.empty() && slots) os << "#if !BC_WIDEN_EXACT\n  if (" << guard << ") {\n" << deferred << "  }\n#endif\n";
+  else if (!deferred.empty()) os << "#if !BC_WIDEN_EXACT\n" << deferred << "#else\n";
   os << "  return bc_f_interval(vec2(p.x), vec2(p.y), vec2(p.z));\n";
-  if (!deferred.empty()) os << "#endif\n";
+  if (!deferred.empty() && !slots) os << "#endif\n";
   os << "}\n";
   return "// Generated from: " + e.formula + "\n" + defs + os.str();
 }

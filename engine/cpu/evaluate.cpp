@@ -18,6 +18,7 @@ Interval eval_interval(const Expr& e, Interval x, Interval y, Interval z) {
     Interval b = nd.b >= 0 ? v[nd.b] : Interval{};
     switch (nd.op) {
       case Op::Const: v[i] = {nd.lo, nd.hi}; break;
+      case Op::Param: v[i] = {e.param_values[nd.n], e.param_values[nd.n]}; break;
       case Op::VarX: v[i] = x; break;
       case Op::VarY: v[i] = y; break;
       case Op::VarZ: v[i] = z; break;
@@ -39,6 +40,7 @@ double eval_point(const Expr& e, double x, double y, double z) {
     double r = 0.0;
     switch (nd.op) {
       case Op::Const: r = 0.5 * (nd.lo + nd.hi); break;
+      case Op::Param: r = e.param_values[nd.n]; break;
       case Op::VarX: r = x; break;
       case Op::VarY: r = y; break;
       case Op::VarZ: r = z; break;
@@ -77,6 +79,7 @@ Gradient eval_gradient(const Expr& e, double x, double y, double z) {
     D r{};
     switch (nd.op) {
       case Op::Const: r = {0.5 * (nd.lo + nd.hi), 0, 0, 0}; break;
+      case Op::Param: r = {e.param_values[nd.n], 0, 0, 0}; break;
       case Op::VarX: r = {x, 1, 0, 0}; break;
       case Op::VarY: r = {y, 0, 1, 0}; break;
       case Op::VarZ: r = {z, 0, 0, 1}; break;

@@ -225,7 +225,10 @@ bool frustum_maybe(const Expr& e, const std::array<double, 6>& bounds, const Spa
 // Whether F is continuous and defined everywhere: no op with a pole, a
 // domain edge or a jump (/, x^-n, x^y, sqrt, log, tan).
 bool continuous_everywhere(const Expr& e) {
-  for (const Node& nd : e.nodes) {
+  const ParamSlots ps = param_slots(e);
+  for (size_t i = 0; i < e.nodes.size(); ++i) {
+    const Node& nd = e.nodes[i];
+    if (ps.inside[i] || ps.slot_of_node[i] >= 0) continue;  // one value over all space: (3*mu2 - 1)/(3 - mu2)
     switch (nd.op) {
       case Op::Div: case Op::Pow: case Op::Sqrt: case Op::Log: case Op::Tan: return false;
       case Op::PowI: if (nd.n < 0) return false; break;

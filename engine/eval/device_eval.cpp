@@ -41,6 +41,8 @@ DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluato
   kernel_ = std::move(k.kernel);
   from_cache_ = k.spirv_from_cache;
   params_ = std::make_unique<vk::Buffer>(ctx, sizeof(gpu::EvalParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+  param_buffer_ = std::make_unique<ParamBuffer>(ctx, e);  // e's [params] values
+  kernel_->bind_params(param_buffer_->buffer());
   compile_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 

@@ -9,6 +9,7 @@
 #include <glm/glm.hpp>
 
 #include "codegen/glsl.h"
+#include "pass/pass_kernel.h"
 #include "vk/compute.h"
 
 namespace beamcast {
@@ -62,6 +63,7 @@ class DeviceEvaluator {
   bool from_cache_ = false;
   std::unique_ptr<vk::Kernel> kernel_;
   std::unique_ptr<vk::Buffer> params_, in_, out_;
+  std::unique_ptr<ParamBuffer> param_buffer_;
 };
 
 }  // namespace beamcast

@@ -38,6 +38,38 @@ int Builder::constant(double lo, double hi, int column) {
   return intern(n);
 }
 
+int Builder::param(int index, int column) {
+  Node n;
+  n.op = Op::Param;
+  n.n = index;
+  n.column = column;
+  return intern(n);
+}
+
+Interval Builder::fold_structural(int i) {
+  std::vector<char> live(i + 1, 0);
+  live[i] = 1;
+  for (int k = i; k >= 0; --k) {
+    if (!live[k]) continue;
+    const Node& n = e_.nodes[k];
+    if (n.op == Op::Param) e_.param_structural[n.n] = 1;
+    if (n.a >= 0) live[n.a] = 1;
+    if (n.b >= 0) live[n.b] = 1;
+  }
+  std::vector<Interval> v(i + 1);
+  for (int k = 0; k <= i; ++k) {
+    if (!live[k]) continue;
+    const Node& n = e_.nodes[k];
+    if (n.op == Op::Const) v[k] = {n.lo, n.hi};
+    else if (n.op == Op::Param) v[k] = {e_.param_values[n.n], e_.param_values[n.n]};
+    else v[k] = iv::apply(n.op, v[n.a], n.b >= 0 ? v[n.b] : Interval{}, n.n);
+    if (v[k].is_empty())
+      throw ParseError(shown_, n.column,
+                       std::string("'") + std::string(info(n.op).name) + "' is undefined for these constant arguments");
+  }
+  return v[i];
+}
+
 int Builder::apply(Op op, int a, int b, int n_exp, int column) {
   if (op == Op::Add || op == Op::Mul || op == Op::Min || op == Op::Max)
     if (b >= 0 && b < a) std::swap(a, b);  // commutative: one node for x*y and y*x
@@ -66,6 +98,12 @@ int Builder::intern(const Node& n) {
   auto it = index_.find(key);
   if (it != index_.end()) return it->second;
   e_.nodes.push_back(n);
+  unsigned char f = n.op == Op::VarX || n.op == Op::VarY || n.op == Op::VarZ ? kHasVar
+                    : n.op == Op::Param                                      ? kHasParam
+                                                                             : 0;
+  if (n.a >= 0) f |= flags_[n.a];
+  if (n.b >= 0) f |= flags_[n.b];
+  flags_.push_back(f);
   const int id = static_cast<int>(e_.nodes.size()) - 1;
   index_.emplace(key, id);
   return id;

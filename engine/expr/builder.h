@@ -8,6 +8,7 @@
 #include <string>
 #include <tuple>
 #include <unordered_map>
+#include <vector>
 
 #include "expr/expr.h"
 
@@ -23,6 +24,13 @@ class Builder {
 
   int leaf(Op op, int column);
   int constant(double lo, double hi, int column);
+  // The parameter of that index in Expr::param_names: a leaf, never folded.
+  int param(int index, int column);
+  // Whether node i depends on a parameter and on no variable.
+  bool uniform(int i) const { return flags_[i] == kHasParam; }
+  // Node i's value (i uniform or a constant) at Expr::param_values, folded
+  // as apply() folds constants; marks the parameters it reaches structural.
+  Interval fold_structural(int i);
   // op(a, b) (b = -1 for one argument), folded when every argument is a
   // constant; a fold outside the op's domain throws ParseError at `column`.
   int apply(Op op, int a, int b, int n_exp, int column);
@@ -33,8 +41,10 @@ class Builder {
   struct KeyHash {
     size_t operator()(const std::tuple<int, int, int, int, double, double>& k) const;
   };
+  static constexpr unsigned char kHasVar = 1, kHasParam = 2;
   Expr& e_;
   const std::string& shown_;
+  std::vector<unsigned char> flags_;  // per node: kHasVar | kHasParam
   std::unordered_map<std::tuple<int, int, int, int, double, double>, int, KeyHash> index_;
 };
 

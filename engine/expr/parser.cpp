@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <iterator>
 #include <limits>
 #include <sstream>
 #include <unordered_map>
@@ -280,7 +281,13 @@ class Parser {
   }
   // x^n with n an integer constant is an integer power, whatever its size
   // (up to kMaxIntPower); anything else is real.
+  // An exponent with parameters is folded now (they become structural):
+  // whether x^n is an integer power depends on n's value.
   int make_power(int base, int ex, int column, size_t at) {
+    if (b_.uniform(ex)) {
+      const Interval c = b_.fold_structural(ex);
+      ex = b_.constant(c.lo, c.hi, b_.node(ex).column);
+    }
     const Node& ne = b_.node(ex);
     if (ne.op == Op::Const && ne.lo == ne.hi && std::floor(ne.lo) == ne.lo) {
       if (!(std::fabs(ne.lo) <= kMaxIntPower))
@@ -376,7 +383,8 @@ class Parser {
     if (id == "z") return b_.leaf(Op::VarZ, column);
     if (id == "pi") return b_.constant(std::nextafter(detail::kPiD, 0.0), std::nextafter(detail::kPiD, 4.0), column);
     if (id == "e") return b_.constant(std::nextafter(detail::kED, 0.0), std::nextafter(detail::kED, 4.0), column);
-    if (auto it = params_.find(id); it != params_.end()) return b_.constant(it->second, it->second, column);
+    if (auto it = params_.find(id); it != params_.end())
+      return b_.param(static_cast<int>(std::distance(params_.begin(), it)), column);
     if (auto it = defined_.find(id); it != defined_.end()) return it->second.node;
     auto fn = function_by_name(id);
     if (!fn) {
@@ -435,6 +443,11 @@ Expr parse(const std::string& formula, const std::map<std::string, double>& para
   const Display shown = display(formula);
   Expr e;
   e.formula = formula;
+  for (const auto& [name, value] : params) {
+    e.param_names.push_back(name);
+    e.param_values.push_back(value);
+  }
+  e.param_structural.assign(params.size(), 0);
   // Columns count characters; keep the caret honest by rejecting layout characters.
   size_t layout = formula.find_first_of("\n\t");
   if (layout != std::string::npos)
@@ -444,6 +457,7 @@ Expr parse(const std::string& formula, const std::map<std::string, double>& para
   detail::prune(e);
   bool has_var = e.uses(Op::VarX) || e.uses(Op::VarY) || e.uses(Op::VarZ);
   if (!has_var) throw ParseError(shown.text, 1, "the formula does not depend on x, y or z");
+  slot_values(e, param_slots(e));  // the values given must keep every op in its domain
   return e;
 }
 
@@ -458,6 +472,16 @@ void check_float_constants(const Expr& e) {
       os << "the constant " << (std::fabs(n.lo) > std::fabs(n.hi) ? n.lo : n.hi)
          << " is outside float range (magnitude at most " << kFloatMax << "), which the device computes in";
       throw ParseError(shown_formula(e.formula), n.column, os.str());
+    }
+  const ParamSlots slots = param_slots(e);
+  const std::vector<Interval> values = slot_values(e, slots);
+  for (size_t k = 0; k < values.size(); ++k)
+    if (!(std::fabs(values[k].lo) <= kFloatMax && std::fabs(values[k].hi) <= kFloatMax)) {
+      std::ostringstream os;
+      os.precision(9);
+      os << "the constant " << (std::fabs(values[k].lo) > std::fabs(values[k].hi) ? values[k].lo : values[k].hi)
+         << " is outside float range (magnitude at most " << kFloatMax << "), which the device computes in";
+      throw ParseError(shown_formula(e.formula), e.nodes[slots.nodes[k]].column, os.str());
     }
 }
 
@@ -481,6 +505,7 @@ std::string to_string(const Expr& e) {
     const Node& n = e.nodes[i];
     os << "v" << i << " = " << info(n.op).name;
     if (n.op == Op::Const) os << " [" << n.lo << ", " << n.hi << "]";
+    if (n.op == Op::Param) os << " " << e.param_names.at(n.n) << " = " << e.param_values.at(n.n);
     if (n.a >= 0) os << " v" << n.a;
     if (n.b >= 0) os << " v" << n.b;
     if (n.op == Op::PowI) os << " " << n.n;

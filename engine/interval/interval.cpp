@@ -176,6 +176,7 @@ Interval pow_iv(Interval a, Interval b) {
 Interval apply_up(Op op, Interval a, Interval b, int n) {
   switch (op) {
     case Op::Const:
+    case Op::Param:
     case Op::VarX:
     case Op::VarY:
     case Op::VarZ: return a;

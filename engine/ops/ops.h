@@ -18,6 +18,7 @@ enum class OpKind : uint8_t { Leaf, Unary, Binary, Function };
   X(VarX, "x", 0, Leaf)                  \
   X(VarY, "y", 0, Leaf)                  \
   X(VarZ, "z", 0, Leaf)                  \
+  X(Param, "param", 0, Leaf) /* a [params] value: Node::n indexes Expr::param_names */ \
   X(Neg, "neg", 1, Unary)                \
   X(Add, "add", 2, Binary)               \
   X(Sub, "sub", 2, Binary)               \

@@ -20,6 +20,23 @@ PassKernel build_pass_kernel(const vk::Context& ctx, const Expr& e, const std::s
                              const std::vector<Evaluator>& evaluators, const ShaderOptions& so,
                              std::vector<VkDescriptorType> bindings, const std::string& name, uint32_t push_bytes = 0);
 
+// The formula's parameter buffer (shaders/common/types.h kParamSet), which
+// every kernel of build_pass_kernel reads: a frame's parameter values are a
+// write here, never a new pipeline. Host-visible and coherent, so a write
+// between two submissions is the next frame's.
+class ParamBuffer {
+ public:
+  // Sized for e's slots (expr.h param_slots) and filled at e's values.
+  ParamBuffer(const vk::Context& ctx, const Expr& e);
+  // e's values (a formula of the same slots) into the buffer; throws
+  // param_buffer_data's ParseError.
+  void write(const Expr& e);
+  const vk::Buffer& buffer() const { return *buffer_; }
+
+ private:
+  std::unique_ptr<vk::Buffer> buffer_;
+};
+
 // One pass of a batch: build_pass_kernel's arguments.
 struct PassKernelSpec {
   std::string pass;

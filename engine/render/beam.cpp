@@ -77,6 +77,7 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   // Each variant is only described here, with the frames that use it (spp:
   // samples per pixel side, 0 for every frame); require() builds them.
   expr_ = e;
+  param_buffer_ = std::make_unique<ParamBuffer>(ctx, expr_);
   auto build = [&](const char* pass, std::vector<Evaluator> evs, std::vector<VkDescriptorType> bindings,
                    const char* name, const ShaderOptions& opts, uint32_t push, uint32_t spp,
                    std::function<void(std::unique_ptr<vk::Kernel>)> install) {
@@ -157,6 +158,11 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
 
 BeamScheduler::~BeamScheduler() = default;
 
+void BeamScheduler::set_params(const std::map<std::string, double>& params) {
+  set_param_values(expr_, params);
+  param_buffer_->write(expr_);
+}
+
 void BeamScheduler::require(uint32_t spp) {
   std::vector<Pending> now;
   for (auto it = pending_.begin(); it != pending_.end();)
@@ -171,6 +177,7 @@ void BeamScheduler::require(uint32_t spp) {
   std::vector<PassKernelSpec> specs;
   for (const Pending& p : now) specs.push_back(p.spec);
   std::vector<PassKernel> built = build_pass_kernels(ctx_, expr_, specs);
+  pipelines_built_ += built.size();
   for (size_t i = 0; i < now.size(); ++i) {
     from_cache_ = from_cache_ && built[i].spirv_from_cache;
     now[i].install(std::move(built[i].kernel));

@@ -68,6 +68,13 @@ class BeamScheduler {
   const BeamOptions& options() const { return opts_; }
   // Every knob is a uniform or the host's schedule: no pipeline changes.
   void set_options(const BeamOptions& bo);
+  // New values of the formula's [params] for later frames: a write to the
+  // parameter buffer, no pipeline built (set_param_values, expr/expr.h,
+  // says what it refuses). Not while a recorded frame is in flight.
+  void set_params(const std::map<std::string, double>& params);
+  const Expr& expr() const { return expr_; }
+  // Pipelines built so far (the description at construction builds none).
+  uint64_t pipelines_built() const { return pipelines_built_; }
 
  private:
   // The image a frame's buffers, layouts and bindings are set up for.
@@ -106,6 +113,8 @@ class BeamScheduler {
   std::vector<Pending> pending_;
   BeamOptions opts_;
   double compile_ms_ = 0.0;
+  uint64_t pipelines_built_ = 0;
+  std::unique_ptr<ParamBuffer> param_buffer_;
   bool from_cache_ = true;
   bool affine_ = false;  // the casts and the search use the affine form (a polynomial formula)
   bool mean_value_ = false;  // else the mean-value form on narrow beams and in the search (not a large model)

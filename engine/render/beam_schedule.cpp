@@ -84,6 +84,12 @@ void BeamScheduler::bind(const vk::Buffer& params, const vk::Buffer& pixels, con
   a[gpu::kArgsBindCounters] = &counters;
   a[gpu::kArgsBindArgs] = args_.get();
   args_kernel_->bind(a);
+  for (auto& [variant, k] : cast_) k->bind_params(param_buffer_->buffer());
+  for (auto& [variant, k] : probe_) k->bind_params(param_buffer_->buffer());
+  for (auto& [spp, k] : shade_hits_) k->bind_params(param_buffer_->buffer());
+  for (vk::Kernel* k : {shade_pixels_.get(), shade_march_.get(), shade_search_.get(), shade_search_refill_.get(),
+                        args_kernel_.get()})
+    if (k) k->bind_params(param_buffer_->buffer());
   bound_params_ = &params;
   bound_pixels_ = &pixels;
   bound_counters_ = &counters;

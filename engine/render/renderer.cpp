@@ -92,6 +92,10 @@ Renderer::Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptio
       from_cache_ = beam_->from_cache();
       break;
   }
+  if (ray_) {
+    ray_params_ = std::make_unique<ParamBuffer>(ctx, expr_);
+    ray_->bind_params(ray_params_->buffer());
+  }
   // Bound as a uniform buffer and, for the camera's fields, as a storage
   // buffer (see FrameParams in shaders/common/types.h).
   params_ = std::make_unique<vk::Buffer>(ctx, sizeof(gpu::FrameParams),
@@ -120,8 +124,26 @@ void Renderer::set_options(const RenderOptions& opts) {
   opts_ = opts;
 }
 
+void Renderer::set_params(const std::map<std::string, double>& params) {
+  if (beam_) beam_->set_params(params);
+  set_param_values(expr_, params);  // (the scheduler checked them: the same formula)
+  if (ray_params_) ray_params_->write(expr_);
+}
+
+bool Renderer::same_params(const std::map<std::string, double>& params) const {
+  if (params.size() != expr_.param_names.size()) return false;
+  size_t k = 0;
+  for (const auto& [name, value] : params) {
+    // (bit for bit: a value that compares equal but differs, -0, is new)
+    if (name != expr_.param_names[k] || std::memcmp(&value, &expr_.param_values[k], sizeof value) != 0) return false;
+    ++k;
+  }
+  return true;
+}
+
 RenderResult Renderer::render(const Scene& scene) {
   validate_scene(scene);
+  if (!same_params(scene.params)) set_params(scene.params);
   auto t0 = std::chrono::steady_clock::now();
   const int W = scene.image.width, H = scene.image.height;
   VkDeviceSize bytes = static_cast<VkDeviceSize>(W) * H * sizeof(gpu::Pixel);
@@ -238,6 +260,7 @@ RenderResult Renderer::render(const Scene& scene) {
   s.undecided = s.undecided_beams + c[gpu::kCounterUndecidedSearch];
   s.singular = c[gpu::kCounterSingular];
   s.compile_ms = compile_ms_;
+  s.pipelines_built = beam_ ? beam_->pipelines_built() : 1;
   s.warmup_ms = warmup_ms_;
   s.spirv_from_cache = from_cache_;
   s.overflows = c[gpu::kCounterOverflow];
@@ -276,7 +299,7 @@ std::string to_json(const RenderStats& s) {
   os << "{\n  \"method\": " << json_str(s.method) << ",\n  \"device\": " << json_str(s.device)
      << ",\n  \"driver\": " << json_str(s.driver) << ",\n  \"width\": " << s.width << ",\n  \"height\": " << s.height
      << ",\n  \"beams_per_pixel\": " << s.beams_per_pixel << ",\n  \"device_ms\": " << s.device_ms
-     << ",\n  \"wall_ms\": " << s.wall_ms << ",\n  \"compile_ms\": " << s.compile_ms
+     << ",\n  \"wall_ms\": " << s.wall_ms << ",\n  \"compile_ms\": " << s.compile_ms << ",\n  \"pipelines_built\": " << s.pipelines_built
      << ",\n  \"warmup_ms\": " << s.warmup_ms
      << ",\n  \"spirv_from_cache\": " << (s.spirv_from_cache ? "true" : "false")
      << ",\n  \"interval_evals\": " << s.interval_evals << ",\n  \"mean_value_evals\": " << s.mean_value_evals

@@ -44,6 +44,9 @@ void validate(const RenderOptions& o);
 struct RenderStats {
   std::string method, device, driver;
   int width = 0, height = 0, beams_per_pixel = 1;
+  // pipelines_built: the pipelines this renderer has built so far (a new
+  // sample count builds some; a new parameter value, camera or knob none).
+  uint64_t pipelines_built = 0;
   // compile_ms: building the pipelines, at construction and for a frame
   // whose sample count needed more; warmup_ms: the one-pixel frame at
   // construction that runs each pipeline once (the driver's lazy work),
@@ -83,8 +86,15 @@ class Renderer {
   Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptions& opts = {});
   ~Renderer();
   // Renders `scene` (same formula and bounds as at construction; camera,
-  // image size and shading may differ).
+  // image size, shading and the values of [params] may differ: new values
+  // go through set_params).
   RenderResult render(const Scene& scene);
+  // New values of the formula's [params] for the next frame: a write to the
+  // parameter buffer the pipelines read, nothing built. The names must be
+  // the formula's, a parameter in an exponent must keep its value, and the
+  // values must keep every op in its domain (expr.h set_param_values:
+  // Usage or Parse errors; the renderer is unchanged on error).
+  void set_params(const std::map<std::string, double>& params);
   // New quality knobs for later frames, without recompiling: every knob is a
   // uniform or the host's schedule. The method and the widening are fixed at
   // construction (they choose the pipelines); throws Usage if they differ.
@@ -101,6 +111,8 @@ class Renderer {
   bool from_cache_ = false;
   std::unique_ptr<vk::Kernel> ray_;        // --method ray or sample: one per-pixel pass
   std::unique_ptr<BeamScheduler> beam_;    // --method beam
+  std::unique_ptr<ParamBuffer> ray_params_;  // the per-pixel pass's (the beam caster has its own)
+  bool same_params(const std::map<std::string, double>& params) const;
   std::unique_ptr<vk::Buffer> params_, pixels_, counters_;
 };
 

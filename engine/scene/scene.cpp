@@ -358,6 +358,7 @@ double max_magnitude(const Expr& e, const std::array<double, 6>& b) {
       const Node& n = e.nodes[i];
       switch (n.op) {
         case Op::Const: v[i] = {n.lo, n.hi}; break;
+        case Op::Param: v[i] = {e.param_values[n.n], e.param_values[n.n]}; break;
         case Op::VarX: v[i] = box[0]; break;
         case Op::VarY: v[i] = box[1]; break;
         case Op::VarZ: v[i] = box[2]; break;

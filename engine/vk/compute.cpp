@@ -63,7 +63,7 @@ std::array<uint32_t, 3> local_size_of(const std::vector<uint32_t>& spv) {
 }  // namespace
 
 Kernel::Kernel(const Context& ctx, const std::vector<uint32_t>& spirv, std::vector<VkDescriptorType> bindings,
-               std::string name, uint32_t push_bytes)
+               std::string name, uint32_t push_bytes, bool param_set)
     : device_(ctx.device()),
       name_(std::move(name)),
       push_bytes_(push_bytes),
@@ -78,10 +78,19 @@ Kernel::Kernel(const Context& ctx, const std::vector<uint32_t>& spirv, std::vect
   VkDescriptorSetLayout sl;
   check(vkCreateDescriptorSetLayout(device_, &sli, nullptr, &sl), "vkCreateDescriptorSetLayout");
   set_layout_ = SetLayoutHandle(device_, sl);
+  VkDescriptorSetLayout layouts[2] = {sl, VK_NULL_HANDLE};
+  if (param_set) {  // set 1: the parameter buffer alone
+    VkDescriptorSetLayoutBinding pb{0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    VkDescriptorSetLayoutCreateInfo pli1{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    pli1.bindingCount = 1;
+    pli1.pBindings = &pb;
+    check(vkCreateDescriptorSetLayout(device_, &pli1, nullptr, &layouts[1]), "vkCreateDescriptorSetLayout");
+    param_layout_ = SetLayoutHandle(device_, layouts[1]);
+  }
 
   VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-  pli.setLayoutCount = 1;
-  pli.pSetLayouts = &sl;
+  pli.setLayoutCount = param_set ? 2 : 1;
+  pli.pSetLayouts = layouts;
   VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes};
   if (push_bytes > 0) {
     pli.pushConstantRangeCount = 1;
@@ -110,8 +119,9 @@ Kernel::Kernel(const Context& ctx, const std::vector<uint32_t>& spirv, std::vect
 
   std::vector<VkDescriptorPoolSize> sizes;
   for (VkDescriptorType t : types_) sizes.push_back({t, 1});
+  if (param_set) sizes.push_back({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1});
   VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-  dpi.maxSets = 1;
+  dpi.maxSets = param_set ? 2 : 1;
   dpi.poolSizeCount = static_cast<uint32_t>(sizes.size());
   dpi.pPoolSizes = sizes.data();
   VkDescriptorPool dp;
@@ -122,6 +132,23 @@ Kernel::Kernel(const Context& ctx, const std::vector<uint32_t>& spirv, std::vect
   ai.descriptorSetCount = 1;
   ai.pSetLayouts = &sl;
   check(vkAllocateDescriptorSets(device_, &ai, &set_), "vkAllocateDescriptorSets");
+  if (param_set) {
+    ai.pSetLayouts = &layouts[1];
+    check(vkAllocateDescriptorSets(device_, &ai, &param_set_), "vkAllocateDescriptorSets");
+  }
+}
+
+void Kernel::bind_params(const Buffer& params) {
+  if (param_set_ == VK_NULL_HANDLE) throw Error(ErrorKind::Internal, name_ + ": no parameter set");
+  VkDescriptorBufferInfo info{params.get(), 0, VK_WHOLE_SIZE};
+  VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+  w.dstSet = param_set_;
+  w.dstBinding = 0;
+  w.descriptorCount = 1;
+  w.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+  w.pBufferInfo = &info;
+  vkUpdateDescriptorSets(device_, 1, &w, 0, nullptr);
+  params_bound_ = true;
 }
 
 void Kernel::bind(const std::vector<const Buffer*>& buffers) {
@@ -245,8 +272,10 @@ void Recorder::end_pass(uint32_t q) {
 
 void Recorder::bind(const Kernel& k, const void* push) {
   vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.pipeline());
-  VkDescriptorSet set = k.set();
-  vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.layout(), 0, 1, &set, 0, nullptr);
+  VkDescriptorSet sets[2] = {k.set(), k.param_set()};
+  const bool params = sets[1] != VK_NULL_HANDLE;
+  if (params && !k.params_bound()) throw Error(ErrorKind::Internal, k.name() + ": the parameter buffer is not bound");
+  vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, k.layout(), 0, params ? 2 : 1, sets, 0, nullptr);
   if ((push != nullptr) != (k.push_bytes() > 0))
     throw Error(ErrorKind::Internal, k.name() + ": push constants given " + (push ? "but not declared" : "are missing"));
   if (push) vkCmdPushConstants(cmd_, k.layout(), VK_SHADER_STAGE_COMPUTE_BIT, 0, k.push_bytes(), push);

@@ -37,11 +37,17 @@ class Buffer {
 // A compute pipeline whose bindings 0..n-1 of set 0 have the given types.
 class Kernel {
  public:
-  // `push_bytes`: size of the push-constant block (0: none).
+  // `push_bytes`: size of the push-constant block (0: none). `param_set`:
+  // set 1 holds one storage buffer (the formula's parameter buffer,
+  // shaders/common/types.h kParamSet), bound with bind_params.
   Kernel(const Context& ctx, const std::vector<uint32_t>& spirv, std::vector<VkDescriptorType> bindings,
-         std::string name, uint32_t push_bytes = 0);
+         std::string name, uint32_t push_bytes = 0, bool param_set = false);
   // Points binding i at buffers[i] (whole range).
   void bind(const std::vector<const Buffer*>& buffers);
+  // Points set 1 at the parameter buffer (whole range).
+  void bind_params(const Buffer& params);
+  VkDescriptorSet param_set() const { return param_set_; }
+  bool params_bound() const { return params_bound_; }
   const std::string& name() const { return name_; }
   std::array<uint32_t, 3> local_size() const { return local_; }
   VkPipeline pipeline() const { return pipeline_.get(); }
@@ -55,11 +61,13 @@ class Kernel {
   uint32_t push_bytes_ = 0;
   std::vector<VkDescriptorType> types_;
   std::array<uint32_t, 3> local_{1, 1, 1};
-  SetLayoutHandle set_layout_;
+  SetLayoutHandle set_layout_, param_layout_;
   PipelineLayoutHandle layout_;
   PipelineHandle pipeline_;
   DescriptorPoolHandle pool_;
-  VkDescriptorSet set_ = VK_NULL_HANDLE;  // freed with pool_
+  VkDescriptorSet set_ = VK_NULL_HANDLE;        // freed with pool_
+  VkDescriptorSet param_set_ = VK_NULL_HANDLE;  // likewise; none without a parameter set
+  bool params_bound_ = false;
 };
 
 // Runs body(0) .. body(n-1) on up to `threads` threads (0: one per core),

@@ -287,6 +287,19 @@ BC_CONST kEvalBindInputs = 1;
 BC_CONST kEvalBindOutputs = 2;
 BC_CONST kEvalBindings = 3;
 
+// The parameter buffer (engine/codegen/glsl.h param_buffer_data): a
+// formula's [params] live here, not in its code, so a new value is a write
+// to this buffer before the next frame. Every pass declares it (the shader
+// assembly does) in a set of its own; the host binds it to every kernel.
+// vec4 entries: entry 0 the header (x: 1 if every slot's middle is within
+// one rounding of its value, as the deferred point arithmetic needs; y: the
+// largest slot magnitude; z: the slot count), then from kParamSlotBase per
+// slot (a sub-expression of parameters alone, expr.h ParamSlots) its float
+// enclosure lo, hi, its middle and its radius.
+BC_CONST kParamSet = 1;
+BC_CONST kParamBindSlots = 0;
+BC_CONST kParamSlotBase = 1;
+
 // Parameters of the evaluation pass (`beamcast eval`, property tests).
 struct EvalParams {
   uint count;  // number of boxes / points
