@@ -76,11 +76,10 @@ void Viewer::draw_surface_section() {
   }
   if (!sliders_.empty()) {
     ImGui::Separator();
-    ImGui::TextColored(kDimColour, "parameters (applied on release)");
+    ImGui::TextColored(kDimColour, "parameters (live: no compile)");
     for (auto& [name, s] : sliders_) {
       ImGui::SetNextItemWidth(kPanelWidth * 0.6f);
-      ImGui::SliderFloat(name.c_str(), &s.value, s.lo, s.hi, "%.4g");
-      if (ImGui::IsItemDeactivatedAfterEdit()) apply_params();
+      if (ImGui::SliderFloat(name.c_str(), &s.value, s.lo, s.hi, "%.4g")) apply_params();  // every move
     }
   }
 }

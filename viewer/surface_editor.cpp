@@ -2,6 +2,7 @@
 #include "viewer/surface_editor.h"
 
 #include <cstdio>
+#include <vector>
 
 namespace beamcast::viewer {
 
@@ -17,14 +18,38 @@ void append_num(std::string& k, double v) {
   std::snprintf(buf, sizeof buf, "|%.17g", v);
   k += buf;
 }
+
+
+// The parameters an exponent reaches (Expr::param_structural), whose values
+// choose the code; which they are depends on the formula and the names
+// alone, so one parse per formula and set of names (the last one kept).
+std::vector<char> structural(const Scene& s) {
+  thread_local std::string last;
+  thread_local std::vector<char> flags;
+  std::string names = s.formula;
+  for (const auto& [name, value] : s.params) names += "|" + name;
+  if (names == last) return flags;
+  try {
+    flags = parse(s.formula, s.params).param_structural;
+  } catch (const Error&) {
+    flags.assign(s.params.size(), 1);  // (the build reports the error; every value in the key meanwhile)
+  }
+  last = names;
+  return flags;
+}
 }  // namespace
 
+// A parameter's value is not in the key, since the pipelines read it from
+// the parameter buffer (Renderer::set_params), unless it is structural.
 std::string SurfaceEditor::key(const Scene& s, const RenderOptions& o) {
   std::string k = s.formula;
   k += "|params";
+  const std::vector<char> st = structural(s);
+  size_t i = 0;
   for (const auto& [name, value] : s.params) {
     k += "|" + name;
-    append_num(k, value);
+    if (i < st.size() && st[i]) append_num(k, value);
+    ++i;
   }
   k += "|bounds";
   for (double b : s.bounds) append_num(k, b);
@@ -51,6 +76,7 @@ void SurfaceEditor::set_knobs(const RenderOptions& opts) {
 bool SurfaceEditor::apply(const Scene& want, const RenderOptions& opts) {
   std::string k = key(want, opts);
   if (current_ && current_->key == k) {
+    if (!set_params(want)) return false;
     set_knobs(opts);
     error_.reset();
     return true;
@@ -60,6 +86,7 @@ bool SurfaceEditor::apply(const Scene& want, const RenderOptions& opts) {
     if (it->key == k) {
       cache_.splice(cache_.begin(), cache_, it);
       current_ = &cache_.front();
+      if (!set_params(want)) return false;
       set_knobs(opts);
       error_.reset();
       failed_key_.clear();
@@ -89,6 +116,19 @@ bool SurfaceEditor::apply(const Scene& want, const RenderOptions& opts) {
   }
   failed_key_ = k;
   return false;
+}
+
+bool SurfaceEditor::set_params(const Scene& want) {
+  if (want.params == current_->surface.params) return true;
+  try {
+    current_->renderer->set_params(want.params);
+  } catch (const ParseError& e) {  // a value outside an op's domain: the last good values stay
+    error_ = SurfaceError{ErrorKind::Parse, e.column(), e.reason(), e.what()};
+    return false;
+  }
+  current_->surface.params = want.params;
+  ++param_changes_;
+  return true;
 }
 
 RenderResult SurfaceEditor::render(Scene view) {

@@ -6,12 +6,15 @@
 // error, for the panel to show under the text box.
 //
 // Built renderers are kept in a small cache keyed by what a Renderer's
-// pipelines are built from (formula, params, bounds, method, widening), so
+// pipelines are built from (formula, the names of the params, bounds,
+// method, widening; a parameter's value only where an exponent reaches it),
+// so
 // switching method or undoing an edit is instant instead of a new compile of
 // the pipelines. The quality knobs (every row of scene/knobs.def, the work
 // map included) are not part of the key: a request that changes only those
 // reaches the current renderer through Renderer::set_options, with no
-// rebuild.
+// rebuild, and a request that changes only parameter values reaches it
+// through Renderer::set_params: the next frame shows them, nothing is built.
 #pragma once
 #include <cstdint>
 #include <functional>
@@ -70,6 +73,8 @@ class SurfaceEditor {
   static std::string knobs_key(const RenderOptions& opts);
   // How many requests changed only the knobs (applied by set_options).
   uint64_t knob_changes() const { return knob_changes_; }
+  // How many requests gave the current renderer new parameter values.
+  uint64_t param_changes() const { return param_changes_; }
 
  private:
   struct Entry {
@@ -88,8 +93,11 @@ class SurfaceEditor {
   Entry* current_ = nullptr;   // points into cache_
   std::string failed_key_;     // the last request that failed
   std::optional<SurfaceError> error_;
-  uint64_t version_ = 0, knob_changes_ = 0;
+  uint64_t version_ = 0, knob_changes_ = 0, param_changes_ = 0;
   void set_knobs(const RenderOptions& opts);  // on the current renderer
+  // want's parameter values on the current renderer; false (error() says
+  // why) where a value takes an op outside its domain.
+  bool set_params(const Scene& want);
 };
 
 }  // namespace beamcast::viewer

@@ -220,9 +220,9 @@ void Viewer::apply_formula() {
   view_changed(false);
 }
 
-// Parameters are substituted into the formula when it is parsed, so for now
-// a new value means a new Renderer (the worker builds it; the old image stays
-// meanwhile). When parameters become uniforms, only this function changes.
+// Called while a slider moves: the worker hands the new values to the
+// current Renderer (SurfaceEditor::set_params, a write to its parameter
+// buffer), so the next frame shows them with nothing compiled.
 void Viewer::apply_params() {
   bool changed = false;
   for (const auto& [name, s] : sliders_) {

@@ -77,8 +77,12 @@ TEST(SurfaceEditor, MalformedFormulaKeepsTheLastGoodSurfaceAndNamesTheColumn) {
   test::expect_no_validation();
 }
 
-TEST(SurfaceEditor, UnknownNameIsAFormulaErrorAndParamsAreSubstituted) {
-  SurfaceEditor ed(test::device());
+TEST(SurfaceEditor, UnknownNameIsAFormulaErrorAndParamsAreLive) {
+  int built = 0;
+  SurfaceEditor ed([&](const Scene& sc, const RenderOptions& o) {
+    ++built;
+    return std::make_unique<Renderer>(test::device(), sc, o);
+  });
   Scene s = small_scene("x^2 + y^2 + z^2 - r^2");
   s.params["r"] = 1.0;
   ASSERT_TRUE(ed.apply(s, ray_options()));
@@ -89,11 +93,30 @@ TEST(SurfaceEditor, UnknownNameIsAFormulaErrorAndParamsAreSubstituted) {
   EXPECT_EQ(ed.error()->kind, ErrorKind::Parse);
   EXPECT_EQ(ed.error()->column, 19);
   EXPECT_EQ(ed.surface().formula, s.formula);
-  // A new parameter value is a new surface (apply_params' path).
+  // A new parameter value reaches the same renderer (apply_params' path,
+  // every slider move): nothing built, the next frame shows it.
+  Renderer* before = &ed.renderer();
+  const size_t hits_before = hits(ed.render(s).frame);
+  const int built_before = built;
   Scene smaller = s;
   smaller.params["r"] = 0.5;
+  EXPECT_EQ(SurfaceEditor::key(smaller, ray_options()), SurfaceEditor::key(s, ray_options()));
   EXPECT_TRUE(ed.apply(smaller, ray_options()));
   EXPECT_EQ(ed.surface().params.at("r"), 0.5);
+  EXPECT_EQ(&ed.renderer(), before);
+  EXPECT_EQ(built, built_before);
+  EXPECT_EQ(ed.param_changes(), 1u);
+  EXPECT_LT(hits(ed.render(smaller).frame), hits_before);
+  // A value outside an op's domain is refused; the last good values stay.
+  Scene root = small_scene("x^2 + y^2 + z^2 - sqrt(r)");
+  root.params["r"] = 1.0;
+  ASSERT_TRUE(ed.apply(root, ray_options()));
+  Scene negative = root;
+  negative.params["r"] = -1.0;
+  EXPECT_FALSE(ed.apply(negative, ray_options()));
+  ASSERT_TRUE(ed.error().has_value());
+  EXPECT_EQ(ed.error()->kind, ErrorKind::Parse);
+  EXPECT_EQ(ed.surface().params.at("r"), 1.0);
   test::expect_no_validation();
 }
 
