@@ -175,10 +175,12 @@ TEST(HeatMap, KnobsAndWorkMapReachTheRendererWithoutARebuild) {
   EXPECT_EQ(ed.knob_changes(), 1u);
   EXPECT_EQ(ed.renderer().options().beam.precision, 2.0f);
   EXPECT_EQ(ed.render(s).work_interval.size(), 64u * 48u);
-  // A parameter still rebuilds (it is compiled in as a constant).
+  // Nor does a parameter: its value lives in the parameter buffer.
   s.params["r"] = 0.3;
   ASSERT_TRUE(ed.apply(s, o));
-  EXPECT_EQ(built, 2);
+  EXPECT_EQ(built, 1);
+  EXPECT_EQ(ed.param_changes(), 1u);
+  EXPECT_EQ(ed.render(s).work_interval.size(), 64u * 48u);
   test::expect_no_validation();
 }
 
