@@ -13,8 +13,9 @@ namespace beamcast::codegen {
 
 // What both emitters share: the stream they write to, the numbering of
 // the names they declare (t0, t1, ...), and library calls returning IG.
-// The GLSL of parameter slot k's entry in the parameter buffer (a vec4:
-// lo, hi, mid, radius; shaders/common/types.h kParamSlotBase).
+// The GLSL of parameter slot k's entry of the parameter buffer (a vec4:
+// lo, hi, mid, radius; shaders/common/types.h kParamSlotBase), as the
+// shader's copy in a global variable (assemble_shader).
 std::string slot_ref(int k);
 
 class EmitterBase {

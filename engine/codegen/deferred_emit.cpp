@@ -130,16 +130,21 @@ class DeferredEmitter : public EmitterBase {
     return q;
   }
   // A parameter slot. In intervals its float enclosure, exact like an
-  // input (the host flushes its denormal end points outward); in the point
-  // arithmetic its nearest float, one rounding like a constant's (the host
-  // checks |c - c~| <= 2^-24 |c~| for every slot: the header's x). Its
-  // magnitude is at most T: the evaluator takes this body only where the
-  // header's largest slot magnitude (y) is (slot_guard).
+  // input (the host moves denormal end points outward); in the point
+  // arithmetic its nearest float, one rounding like a constant's where the
+  // host found |c - c~| <= 2^-24 |c~| for every slot (the header's x; else
+  // its magnitude reads as infinite). The generator takes it as at most T
+  // in magnitude, so the guard checks it like a library result: past T the
+  // answer is the whole line (sound; one code path, since lavapipe would
+  // run a fallback's code on every lane).
   DQ slot(int k) {
     const std::string n = std::to_string(next_++);
     const std::string ref = slot_ref(k);
-    if (point_) os_ << "  float t" << n << " = " << ref << ".z;\n  float m" << n << " = u_mag_p(t" << n << ");\n";
+    if (point_)
+      os_ << "  float t" << n << " = " << ref << ".z;\n  float m" << n << " = bc_p0.x != 0.0 ? u_mag_p(t" << n
+          << ") : IV_INF;\n";
     else os_ << "  vec2 t" << n << " = " << ref << ".xy;\n  float m" << n << " = u_mag(t" << n << ");\n";
+    guard_.push_back("m" + n);
     DQ q;
     q.var = "t" + n;
     q.mag = "m" + n;
@@ -341,7 +346,7 @@ bool emit_deferred(const Expr& e, bool gradient, bool point, int log2_t, std::os
 }
 }  // namespace
 
-std::string deferred_body(const Expr& e, bool gradient, bool point, std::string* defs, std::string* slot_guard) {
+std::string deferred_body(const Expr& e, bool gradient, bool point, std::string* defs) {
   int best = -1;
   std::string body, best_defs;
   for (int k = 10; k <= 60; k += 2) {  // T = 2^10 .. 2^60
@@ -356,13 +361,6 @@ std::string deferred_body(const Expr& e, bool gradient, bool point, std::string*
   }
   if (best < 0) return "";
   *defs += best_defs;
-  // The body holds for slots up to T in magnitude (DeferredEmitter::slot);
-  // past it, and in the point arithmetic where a slot's nearest float is
-  // not within one rounding, the per-op code serves.
-  if (slot_guard) {
-    std::string g = "bc_param[0].y <= " + float_lit(static_cast<float>(std::ldexp(1.0, best)));
-    *slot_guard = point ? "bc_param[0].x != 0.0 && " + g : g;
-  }
   return body;
 }
 

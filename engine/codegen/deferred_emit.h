@@ -13,9 +13,6 @@ namespace beamcast::codegen {
 // input bound T that keeps every magnitude bound below 2^100, or "" where
 // deferred rounding does not apply (the formula has other ops, or T would be
 // too small). The power helpers it calls are appended to `defs`.
-// `slot_guard`: the GLSL condition (on the parameter buffer's header) under
-// which the body holds, for a formula with parameter slots.
-std::string deferred_body(const Expr& e, bool gradient, bool point, std::string* defs,
-                          std::string* slot_guard = nullptr);
+std::string deferred_body(const Expr& e, bool gradient, bool point, std::string* defs);
 
 }  // namespace beamcast::codegen

@@ -321,6 +321,17 @@ std::string assemble_shader(const Expr& e, const std::string& pass, const std::v
   // The parameter buffer, in every pass (types.h kParamSet): the generated
   // evaluators read their slots there.
   os << "layout(std430, set = kParamSet, binding = kParamBindSlots) readonly buffer BcParams { vec4 bc_param[]; };\n";
+  // Each entry is copied once per invocation into a global (bc_p0 the
+  // header, bc_pK slot K - kParamSlotBase), which the evaluators read:
+  // lavapipe loads a storage buffer lane by lane, and an evaluator runs
+  // many times per invocation.
+  const size_t entries = gpu::kParamSlotBase + param_slots(e).nodes.size();
+  std::string load = "void bc_load_params() {\n";
+  for (size_t k = 0; k < entries; ++k) {
+    os << "vec4 bc_p" << k << ";\n";
+    load += "  bc_p" + std::to_string(k) + " = bc_param[" + std::to_string(k) + "];\n";
+  }
+  os << load << "}\n";
   // The interval library is always present: passes use its helpers, and the
   // interval-gradient library (and the mean-value form) is built on it.
   // The generated interval code may also negate and subtract
@@ -344,7 +355,12 @@ std::string assemble_shader(const Expr& e, const std::string& pass, const std::v
     throw Error(ErrorKind::Internal, "the point-bound evaluator needs the interval evaluator listed before it");
   for (Evaluator w : evaluators) os << generate_evaluator(e, w);
   std::set<std::string> seen;
-  os << expand_includes(embedded::source(pass), seen);
+  std::string body = expand_includes(embedded::source(pass), seen);
+  const size_t main_at = body.find("void main()");
+  const size_t open = main_at == std::string::npos ? main_at : body.find('{', main_at);
+  if (open == std::string::npos) throw Error(ErrorKind::Internal, "no main() in " + pass);
+  body.insert(open + 1, "\n  bc_load_params();");
+  os << body;
   return os.str();
 }
 

@@ -45,7 +45,7 @@
 
 namespace beamcast::codegen {
 
-std::string slot_ref(int k) { return "bc_param[" + std::to_string(k + static_cast<int>(gpu::kParamSlotBase)) + "]"; }
+std::string slot_ref(int k) { return "bc_p" + std::to_string(k + static_cast<int>(gpu::kParamSlotBase)); }
 
 std::string float_lit(float f) {
   uint32_t u;
@@ -177,13 +177,9 @@ std::string generate_interval_evaluator(const Expr& e, bool gradient) {
      << "  bc_empty = false;\n";
   // Deferred rounding where it applies, except with exact widening
   // (BC_WIDEN_EXACT), which keeps the per-op reference.
-  std::string defs, guard;
-  const bool slots = !param_slots(e).nodes.empty();
-  const std::string deferred = deferred_body(e, gradient, false, &defs, &guard);
-  // With parameter slots the deferred body holds for some values only
-  // (deferred_body's guard): the per-op code follows it for the others.
-  if (!deferred.empty() && slots) os << "#if !BC_WIDEN_EXACT\n  if (" << guard << ") {\n" << deferred << "  }\n#endif\n";
-  else if (!deferred.empty()) os << "#if !BC_WIDEN_EXACT\n" << deferred << "#else\n";
+  std::string defs;
+  const std::string deferred = deferred_body(e, gradient, false, &defs);
+  if (!deferred.empty()) os << "#if !BC_WIDEN_EXACT\n" << deferred << "#else\n";
   Emitter em(os);
   em.defs = defs;
   std::vector<G> v(e.nodes.size());
@@ -194,7 +190,7 @@ std::string generate_interval_evaluator(const Expr& e, bool gradient) {
        << em.glsl(root.d[2]) << ");\n";
   else
     os << "  return bc_empty ? IV_EMPTY : " << em.glsl(root.v) << ";\n";
-  if (!deferred.empty() && !slots) os << "#endif\n";
+  if (!deferred.empty()) os << "#endif\n";
   os << "}\n";
   return "// Generated from: " + e.formula + "\n" + em.defs + os.str();
 }
@@ -204,13 +200,11 @@ std::string generate_point_bound_evaluator(const Expr& e) {
   os << "vec2 bc_f_point_bound(vec3 p) {\n";
   // The point arithmetic where deferred rounding applies (a polynomial),
   // else, and with exact widening, the interval evaluator on the point.
-  std::string defs, guard;
-  const bool slots = !param_slots(e).nodes.empty();
-  const std::string deferred = deferred_body(e, false, true, &defs, &guard);
-  if (!deferred.empty() && slots) os << "#if !BC_WIDEN_EXACT\n  if (" << guard << ") {\n" << deferred << "  }\n#endif\n";
-  else if (!deferred.empty()) os << "#if !BC_WIDEN_EXACT\n" << deferred << "#else\n";
+  std::string defs;
+  const std::string deferred = deferred_body(e, false, true, &defs);
+  if (!deferred.empty()) os << "#if !BC_WIDEN_EXACT\n" << deferred << "#else\n";
   os << "  return bc_f_interval(vec2(p.x), vec2(p.y), vec2(p.z));\n";
-  if (!deferred.empty() && !slots) os << "#endif\n";
+  if (!deferred.empty()) os << "#endif\n";
   os << "}\n";
   return "// Generated from: " + e.formula + "\n" + defs + os.str();
 }
