@@ -293,7 +293,7 @@ BC_CONST kEvalBindings = 3;
 // assembly does) in a set of its own; the host binds it to every kernel.
 // vec4 entries: entry 0 the header (x: 1 if every slot's middle is within
 // one rounding of its value, as the deferred point arithmetic needs; y: the
-// largest slot magnitude; z: the slot count), then from kParamSlotBase per
+// largest slot magnitude, z: the slot count, both for reading back), then from kParamSlotBase per
 // slot (a sub-expression of parameters alone, expr.h ParamSlots) its float
 // enclosure lo, hi, its middle and its radius.
 BC_CONST kParamSet = 1;
