@@ -8,6 +8,7 @@
 #include <optional>
 #include <sstream>
 
+#include "codegen/chain_rule.h"
 #include "codegen/glsl.h"
 #include "codegen/interval_emit.h"
 #include "codegen/powers.h"
@@ -34,6 +35,7 @@ std::string mid_rad(double lo, double hi) {
 bool polynomial_node(const Node& n) {
   switch (n.op) {
     case Op::Const:
+    case Op::Param:
     case Op::VarX:
     case Op::VarY:
     case Op::VarZ:
@@ -78,7 +80,11 @@ bool needs_arg_intervals(const Node& n) {
 // The statements of node i: its form vN and, where has_iv[i] (an argument
 // of a rule that takes intervals, or of a node that has one), its
 // interval iN. Nothing where the op has no rule.
-std::optional<std::string> affine_node(const Expr& e, int i, const std::vector<char>& has_iv, std::string& defs) {
+// A parameter slot (ps) is a constant whose enclosure, middle and radius the
+// host writes to the parameter buffer (param_buffer_data): nodes inside a
+// slot are never emitted.
+std::optional<std::string> affine_node(const Expr& e, const ParamSlots& ps, int i, const std::vector<char>& has_iv,
+                                       std::string& defs) {
   const Node& n = e.nodes[i];
   const bool iv = has_iv[i] != 0;
   const std::string N = std::to_string(i), v = "v" + N, I = "i" + N;
@@ -90,12 +96,21 @@ std::optional<std::string> affine_node(const Expr& e, int i, const std::vector<c
   auto ib = [&] { return "i" + std::to_string(n.b); };
   // A constant node's (middle, radius) and its interval, if it is one.
   auto konst = [&](int k) -> std::optional<std::string> {
+    if (ps.slot_of_node[k] >= 0) {
+      const std::string ref = codegen::slot_ref(ps.slot_of_node[k]);
+      return ref + ".z, " + ref + ".w";
+    }
     const Node& c = e.nodes[k];
     if (c.op != Op::Const) return std::nullopt;
     return mid_rad(c.lo, c.hi);
   };
   auto kiv = [&](double lo, double hi) {
     return "vec2(" + codegen::float_lit(codegen::float_down(lo)) + ", " + codegen::float_lit(codegen::float_up(hi)) + ")";
+  };
+  // A constant's or a slot's interval.
+  auto civ = [&](int k) {
+    if (ps.slot_of_node[k] >= 0) return codegen::slot_ref(ps.slot_of_node[k]) + ".xy";
+    return kiv(e.nodes[k].lo, e.nodes[k].hi);
   };
   // A polynomial node: its form, and its interval where asked.
   auto poly = [&](const std::string& form, const std::string& interval) {
@@ -107,8 +122,10 @@ std::optional<std::string> affine_node(const Expr& e, int i, const std::vector<c
   auto rule = [&](const std::string& call_head) {
     return "  vec2 " + I + ";\n  AF " + v + " = " + call_head + ", " + I + ");\n";
   };
+  if (ps.slot_of_node[i] >= 0) return poly("af_const(" + *konst(i) + ")", civ(i));
   switch (n.op) {
     case Op::Const: return poly("af_const(" + *konst(i) + ")", kiv(n.lo, n.hi));
+    case Op::Param: return std::nullopt;  // (a slot, or inside one: never here)
     case Op::VarX: return poly("X", "af_range(X)");
     case Op::VarY: return poly("Y", "af_range(Y)");
     case Op::VarZ: return poly("Z", "af_range(Z)");
@@ -148,8 +165,7 @@ std::optional<std::string> affine_node(const Expr& e, int i, const std::vector<c
              " = af_hull(" + I + ");\n";
     case Op::Pow: {  // exp(y log x), as i_pow
       std::string s = "  vec2 l" + N + ";\n  AF w" + N + " = af_log(" + va() + ", " + ia() + ", l" + N + ");\n";
-      const Node& y = e.nodes[n.b];
-      if (auto k = konst(n.b)) return s + rule("af_exp(af_scale(w" + N + ", " + *k + "), i_mul(l" + N + ", " + kiv(y.lo, y.hi) + ")");
+      if (auto k = konst(n.b)) return s + rule("af_exp(af_scale(w" + N + ", " + *k + "), i_mul(l" + N + ", " + civ(n.b) + ")");
       return s + rule("af_exp(af_mul(" + vb() + ", w" + N + "), i_mul(" + ib() + ", l" + N + ")");
     }
     case Op::Sqrt:
@@ -167,16 +183,18 @@ std::optional<std::string> affine_node(const Expr& e, int i, const std::vector<c
   return std::nullopt;
 }
 
-// Calls f(node) for every node the root reaches (one pass from the root:
-// the node order is an evaluation order), so a large formula costs linear time.
+// Calls f(node) for every node the root reaches, a slot's insides excepted
+// (one pass from the root: the node order is an evaluation order), so a
+// large formula costs linear time.
 template <class F>
-void for_reachable(const Expr& e, F f) {
+void for_reachable(const Expr& e, const ParamSlots& ps, F f) {
   std::vector<char> live(e.nodes.size(), 0);
   if (e.root >= 0) live[e.root] = 1;
   for (size_t i = e.nodes.size(); i-- > 0;) {
     if (!live[i]) continue;
     const Node& n = e.nodes[i];
     f(n);
+    if (ps.slot_of_node[i] >= 0) continue;  // a constant here, whatever is inside
     if (n.a >= 0) live[n.a] = 1;
     if (n.b >= 0) live[n.b] = 1;
   }
@@ -185,18 +203,22 @@ void for_reachable(const Expr& e, F f) {
 }  // namespace
 
 bool affine_supported(const Expr& e) {
+  const ParamSlots ps = param_slots(e);
+  const std::vector<char> no_iv(e.nodes.size(), 0);
   bool ok = true;
-  for_reachable(e, [&](const Node& n) {
+  for_reachable(e, ps, [&](const Node& n) {
     std::string defs;  // (not needed here)
-    ok = ok && affine_node(e, static_cast<int>(&n - e.nodes.data()), std::vector<char>(e.nodes.size(), 0), defs)
-                   .has_value();
+    ok = ok && affine_node(e, ps, static_cast<int>(&n - e.nodes.data()), no_iv, defs).has_value();
   });
   return ok;
 }
 
 bool affine_polynomial(const Expr& e) {
+  const ParamSlots ps = param_slots(e);
   bool ok = true;
-  for_reachable(e, [&](const Node& n) { ok = ok && polynomial_node(n); });
+  for_reachable(e, ps, [&](const Node& n) {
+    ok = ok && (ps.slot_of_node[&n - e.nodes.data()] >= 0 || polynomial_node(n));
+  });
   return ok;
 }
 
@@ -204,7 +226,7 @@ namespace codegen {
 
 std::vector<std::string> affine_extra_sections(const Expr& e) {
   std::vector<std::string> out;
-  for_reachable(e, [&](const Node& n) {
+  for_reachable(e, param_slots(e), [&](const Node& n) {
     if (n.op != Op::PowI) return;
     if (n.n < 0 && n.n >= -kAffinePowMax) out.emplace_back("rcp");
     if (n.n > kAffinePowMax || n.n < -kAffinePowMax) out.emplace_back("lin");
@@ -219,6 +241,7 @@ std::string generate_affine_evaluator(const Expr& e) {
   // empty on the box, which the form says by a negative infinite remainder
   // (af_range gives lo > hi).
   const bool domain = !affine_polynomial(e);
+  const ParamSlots ps = param_slots(e);
   std::ostringstream os;
   std::string defs;
   os << "AF bc_f_affine(AF X, AF Y, AF Z) {\n";
@@ -229,12 +252,14 @@ std::string generate_affine_evaluator(const Expr& e) {
   std::vector<char> iv(e.nodes.size(), 0);
   for (size_t i = e.nodes.size(); i-- > 0;) {
     const Node& n = e.nodes[i];
+    if (ps.inside[i] || ps.slot_of_node[i] >= 0) continue;  // (a slot's interval is in the buffer)
     if (!needs_arg_intervals(n) && !(iv[i] && polynomial_node(n))) continue;
     if (n.a >= 0) iv[n.a] = 1;
     if (n.b >= 0) iv[n.b] = 1;
   }
   for (size_t i = 0; i < e.nodes.size(); ++i)  // (a node without a rule is unreachable: affine_supported)
-    os << affine_node(e, static_cast<int>(i), iv, defs)
+    if (!ps.inside[i])
+      os << affine_node(e, ps, static_cast<int>(i), iv, defs)
               .value_or("  AF v" + std::to_string(i) + " = AF(0.0, AF_S(0.0), IV_INF);\n");
   if (domain) os << "  return bc_empty ? AF(0.0, AF_S(0.0), -IV_INF) : v" << e.root << ";\n}\n";
   else os << "  return v" << e.root << ";\n}\n";

@@ -129,6 +129,29 @@ class DeferredEmitter : public EmitterBase {
     q.exact = true;
     return q;
   }
+  // A parameter slot. In intervals its float enclosure, exact like an
+  // input (the host moves denormal end points outward); in the point
+  // arithmetic its nearest float, one rounding like a constant's where the
+  // host found |c - c~| <= 2^-24 |c~| for every slot (the header's x; else
+  // its magnitude reads as infinite). The generator takes it as at most T
+  // in magnitude, so the guard checks it like a library result: past T the
+  // answer is the whole line (sound; one code path, since lavapipe would
+  // run a fallback's code on every lane).
+  DQ slot(int k) {
+    const std::string n = std::to_string(next_++);
+    const std::string ref = slot_ref(k);
+    if (point_)
+      os_ << "  float t" << n << " = " << ref << ".z;\n  float m" << n << " = bc_p0.x != 0.0 ? u_mag_p(t" << n
+          << ") : IV_INF;\n";
+    else os_ << "  vec2 t" << n << " = " << ref << ".xy;\n  float m" << n << " = u_mag(t" << n << ");\n";
+    guard_.push_back("m" + n);
+    DQ q;
+    q.var = "t" + n;
+    q.mag = "m" + n;
+    q.mag_at_t = t_;
+    q.exact = !point_;
+    return q;
+  }
   DQ emit(const std::string& expr, const std::string& mag_expr, int depth, double mag_at_t) {
     // out()'s widening factor (d + 2) u holds for d < 2000 only: deeper
     // formulas keep the per-op rounding.

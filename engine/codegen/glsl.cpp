@@ -2,15 +2,19 @@
 #include "codegen/glsl.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <optional>
 #include <set>
 #include <sstream>
 
 #include "codegen/affine_emit.h"
+#include "codegen/chain_rule.h"
 #include "codegen/embedded.h"
 #include "codegen/interval_emit.h"
 #include "codegen/poly_emit.h"
 #include "codegen/powers.h"
+#include "shaders/common/types.h"
 #include "util/error.h"
 
 namespace beamcast {
@@ -83,12 +87,20 @@ std::string generate_evaluator(const Expr& e, Evaluator w) {
   const char* P = gradient ? "g_" : "p_";
   std::ostringstream os;
   std::string defs;
+  const ParamSlots ps = param_slots(e);
   os << T << (gradient ? " bc_f_gradient(vec3 p) {\n" : " bc_f_point(vec3 p) {\n");
   for (size_t i = 0; i < e.nodes.size(); ++i) {
     const Node& n = e.nodes[i];
+    if (ps.inside[i]) continue;  // folded into its slot on the host
     os << "  " << T << " v" << i << " = ";
+    if (ps.slot_of_node[i] >= 0) {  // the slot's float middle, as const_value takes a constant's
+      const std::string mid = codegen::slot_ref(ps.slot_of_node[i]) + ".z";
+      os << (gradient ? "vec4(" + mid + ", 0.0, 0.0, 0.0)" : mid) << ";\n";
+      continue;
+    }
     switch (n.op) {
       case Op::Const: os << const_value(n, gradient); break;
+      case Op::Param: throw Error(ErrorKind::Internal, "a parameter outside its slot");
       case Op::VarX:
       case Op::VarY:
       case Op::VarZ: os << leaf_value(n, gradient); break;
@@ -172,6 +184,43 @@ std::string library_sections(const std::string& lib, const std::vector<std::stri
   return out;
 }
 
+std::vector<float> param_buffer_data(const Expr& e) {
+  const ParamSlots ps = param_slots(e);
+  const std::vector<Interval> values = slot_values(e, ps);
+  std::vector<float> out(4 * (gpu::kParamSlotBase + values.size()), 0.0f);
+  const float kMinNormal = std::numeric_limits<float>::min();
+  bool point_ok = true;
+  float max_mag = 0.0f;
+  for (size_t k = 0; k < values.size(); ++k) {
+    const Interval c = values[k];
+    // Outward, as glsl() rounds a constant; a denormal end point is moved
+    // outward to 0 or the smallest normal, so that a device flushing
+    // denormals reads an enclosure still (deferred rounding takes a slot
+    // as exact).
+    float lo = codegen::float_down(c.lo), hi = codegen::float_up(c.hi);
+    if (lo != 0.0f && std::fabs(lo) < kMinNormal) lo = lo > 0.0f ? 0.0f : -kMinNormal;
+    if (hi != 0.0f && std::fabs(hi) < kMinNormal) hi = hi > 0.0f ? kMinNormal : -0.0f;
+    // The middle and radius as the point, gradient and affine evaluators
+    // take a constant's (const_value, affine_node's konst).
+    const float mid = static_cast<float>(0.5 * (c.lo + c.hi));
+    const float rad = codegen::float_up(std::max(c.hi - static_cast<double>(mid), static_cast<double>(mid) - c.lo));
+    // The deferred point arithmetic counts the middle as one rounding.
+    const double err = std::fmax(std::fabs(c.lo - mid), std::fabs(c.hi - mid));
+    if (!(err <= std::ldexp(std::fabs(static_cast<double>(mid)), -24)) || (mid != 0.0f && std::fabs(mid) < kMinNormal))
+      point_ok = false;
+    max_mag = std::fmax(max_mag, std::fmax(std::fabs(lo), std::fabs(hi)));
+    float* slot = &out[4 * (gpu::kParamSlotBase + k)];
+    slot[0] = lo;
+    slot[1] = hi;
+    slot[2] = mid;
+    slot[3] = rad;
+  }
+  out[0] = point_ok ? 1.0f : 0.0f;
+  out[1] = max_mag;
+  out[2] = static_cast<float>(values.size());
+  return out;
+}
+
 std::string assemble_shader(const Expr& e, const std::string& pass, const std::vector<Evaluator>& evaluators,
                             const ShaderOptions& opts) {
   check_float_constants(e);  // a constant past float range would be infinite on the device
@@ -185,6 +234,20 @@ std::string assemble_shader(const Expr& e, const std::string& pass, const std::v
   os << "#define BC_WIDEN_EXACT " << (opts.widen_exact ? 1 : 0) << "\n";
   for (const auto& [k, v] : opts.defines) os << "#define " << k << " " << v << "\n";
   os << embedded::source("common/types.h") << "\n";
+  // The parameter buffer, in every pass (types.h kParamSet): the generated
+  // evaluators read their slots there.
+  os << "layout(std430, set = kParamSet, binding = kParamBindSlots) readonly buffer BcParams { vec4 bc_param[]; };\n";
+  // Each entry is copied once per invocation into a global (bc_p0 the
+  // header, bc_pK slot K - kParamSlotBase), which the evaluators read:
+  // lavapipe loads a storage buffer lane by lane, and an evaluator runs
+  // many times per invocation.
+  const size_t entries = gpu::kParamSlotBase + param_slots(e).nodes.size();
+  std::string load = "void bc_load_params() {\n";
+  for (size_t k = 0; k < entries; ++k) {
+    os << "vec4 bc_p" << k << ";\n";
+    load += "  bc_p" + std::to_string(k) + " = bc_param[" + std::to_string(k) + "];\n";
+  }
+  os << load << "}\n";
   // The interval library is always present: passes use its helpers, and the
   // interval-gradient library (and the mean-value form) is built on it.
   // The generated interval code may also negate and subtract
@@ -212,7 +275,12 @@ std::string assemble_shader(const Expr& e, const std::string& pass, const std::v
     throw Error(ErrorKind::Internal, "the point-bound evaluator needs the interval evaluator listed before it");
   for (Evaluator w : evaluators) os << generate_evaluator(e, w);
   std::set<std::string> seen;
-  os << expand_includes(embedded::source(pass), seen);
+  std::string body = expand_includes(embedded::source(pass), seen);
+  const size_t main_at = body.find("void main()");
+  const size_t open = main_at == std::string::npos ? main_at : body.find('{', main_at);
+  if (open == std::string::npos) throw Error(ErrorKind::Internal, "no main() in " + pass);
+  body.insert(open + 1, "\n  bc_load_params();");
+  os << body;
   return os.str();
 }
 

@@ -41,8 +41,11 @@
 #include "codegen/deferred_emit.h"
 #include "codegen/powers.h"
 #include "interval/interval.h"
+#include "shaders/common/types.h"
 
 namespace beamcast::codegen {
+
+std::string slot_ref(int k) { return "bc_p" + std::to_string(k + static_cast<int>(gpu::kParamSlotBase)); }
 
 std::string float_lit(float f) {
   uint32_t u;
@@ -142,6 +145,10 @@ class Emitter : public EmitterBase {
   }
   // What the shared walk (walk_chain_rule) asks of an emitter.
   Q input(int axis) const { return Q::glsl_var(axis == 0 ? "X" : axis == 1 ? "Y" : "Z"); }
+  // A parameter slot: its float enclosure, outward rounded on the host as
+  // glsl() rounds a constant; unknown here, so no product specialises on
+  // its sign.
+  Q slot(int k) const { return Q::glsl_var(slot_ref(k) + ".xy"); }
   Q add(const Q& a, const Q& b, bool subtract) { return subtract ? sub(a, b) : add(a, b); }
   static bool takes_powi(int) { return true; }  // i_powi takes any integer power
   Q powi(const Q& a, int n) {

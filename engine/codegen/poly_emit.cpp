@@ -17,6 +17,7 @@
 #include <sstream>
 #include <vector>
 
+#include "codegen/chain_rule.h"
 #include "codegen/interval_emit.h"
 #include "codegen/powers.h"
 #include "expr/degree.h"
@@ -76,6 +77,7 @@ std::string generate_polynomial_evaluator(const Expr& e) {
   if (!analytic_supported(e))
     throw Error(ErrorKind::Internal, "the polynomial evaluator does not take: " + e.formula);
   const std::vector<int> deg = node_degrees(e);
+  const ParamSlots ps = param_slots(e);
   std::ostringstream os;
   std::string defs;
   Emitter em(os);
@@ -87,6 +89,11 @@ std::string generate_polynomial_evaluator(const Expr& e) {
     const Coefs none;
     const Coefs& a = n.a >= 0 ? v[n.a] : none;
     const Coefs& b = n.b >= 0 ? v[n.b] : none;
+    if (ps.inside[i]) continue;  // (folded into its slot on the host)
+    if (ps.slot_of_node[i] >= 0) {  // a parameter slot: its middle, as the point evaluator reads it
+      one(i, slot_ref(ps.slot_of_node[i]) + ".z");
+      continue;
+    }
     if (deg[i] == 0 && n.op != Op::Const) {  // a constant subexpression: the point op
       const std::string args = n.b >= 0 ? a[0] + ", " + b[0] : n.a >= 0 ? a[0] : "";
       if (n.op == Op::PowI) one(i, pow_call(PowKind::Point, n.n, a[0], defs));
@@ -133,6 +140,7 @@ std::string generate_polynomial_evaluator(const Expr& e) {
       case Op::Abs:
       case Op::Min:
       case Op::Max:  // only of constants (handled above)
+      case Op::Param:  // (a slot or inside one: handled above)
         throw Error(ErrorKind::Internal, "polynomial evaluator: a function of a non-constant");
     }
   }

@@ -18,7 +18,8 @@ std::vector<int> node_degrees(const Expr& e) {
     const int constant_args = (a == 0 && b == 0) ? 0 : -1;
     int& d = deg[i];
     switch (n.op) {
-      case Op::Const: d = 0; break;
+      case Op::Const:
+      case Op::Param: d = 0; break;
       case Op::VarX:
       case Op::VarY:
       case Op::VarZ: d = 1; break;
