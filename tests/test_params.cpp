@@ -107,6 +107,17 @@ INSTANTIATE_TEST_SUITE_P(Gallery, LiveParams,
                                   std::to_string(std::get<2>(p.param));
                          });
 
+// The analytic method reads the parameter slots as the point evaluator
+// does, on the gallery's quartics.
+const LiveCase kLiveQuartic[] = {
+    {"torus", {{"R", 0.8}, {"r", 0.55}}},
+    {"kummer", {{"mu2", 2.0}}},
+};
+INSTANTIATE_TEST_SUITE_P(Quartics, LiveParams,
+                         ::testing::Combine(::testing::ValuesIn(kLiveQuartic), ::testing::Values(Method::Analytic),
+                                            ::testing::Values(1)),
+                         [](const auto& p) { return std::string(std::get<0>(p.param).scene) + "_analytic"; });
+
 // The shader text of every evaluator, and so every pipeline and SPIR-V
 // cache key, is the same at any values; only the buffer's contents differ.
 TEST(ParamCode, GeneratedShadersDoNotDependOnTheValues) {
