@@ -179,6 +179,12 @@ void BeamScheduler::require(uint32_t spp) {
   compile_ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+std::vector<std::pair<PassKernelSpec, uint32_t>> BeamScheduler::pending_specs() const {
+  std::vector<std::pair<PassKernelSpec, uint32_t>> out;
+  for (const Pending& p : pending_) out.emplace_back(p.spec, p.spp);
+  return out;
+}
+
 const vk::Kernel& BeamScheduler::cast_kernel(uint32_t side) const {
   const CastForm form = affine_                                                          ? CastForm::Affine
                         : mean_value_ && side <= opts_.mean_value_max_side * frame_.spp ? CastForm::MeanValue

@@ -6,6 +6,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "codegen/glsl.h"
@@ -61,6 +62,10 @@ class BeamScheduler {
   // Builds, in parallel, the pipelines that frames of `spp` samples per pixel
   // side use and that are not built yet (record() calls it too).
   void require(uint32_t spp);
+  // The pipelines described and not built yet, with the frames that use
+  // them (samples per pixel side; 0: all): for measuring what each costs
+  // to build (scripts/compile_cost.cpp).
+  std::vector<std::pair<PassKernelSpec, uint32_t>> pending_specs() const;
   // The time spent building pipelines so far (the description at
   // construction and every require() that built some).
   double compile_ms() const { return compile_ms_; }
