@@ -142,7 +142,43 @@ bool affine_supported(const Expr& e) {
   return true;
 }
 
-std::string generate_evaluator(const Expr& e, Evaluator w) {
+namespace {
+// Statements of generated code between two block boundaries (split_blocks).
+constexpr int kStatementsPerBlock = 32;
+
+// Ends the straight-line block every kStatementsPerBlock statements with an
+// empty `if (true) {}`. Each node calls a library function, and the
+// driver's inlining of a call moves the rest of the calling block (Mesa's
+// NIR splits the block at the call and stitches the callee in), so in one
+// block the inlining grows with the square of the formula's size; between
+// boundaries it is bounded. The optimiser removes the empty branches
+// before code generation: the compiled code is the same
+// (docs/platform.md, "What a model's size costs"). A statement here is a
+// line of two spaces' indent ending in ';' that assigns, as every emitter
+// writes them.
+std::string split_blocks(const std::string& text) {
+  std::istringstream in(text);
+  std::string line, out;
+  out.reserve(text.size() + text.size() / 16);
+  int statements = 0;
+  while (std::getline(in, line)) {
+    const bool statement = line.size() > 3 && line.compare(0, 2, "  ") == 0 && line[2] != ' ' &&
+                           line.back() == ';' && line.compare(0, 8, "  return") != 0 &&
+                           line.find('=') != std::string::npos;
+    if (statement && ++statements % kStatementsPerBlock == 0) out += "  if (true) {}\n";
+    out += line;
+    out += '\n';
+  }
+  return out;
+}
+
+std::string generate_unsplit(const Expr& e, Evaluator w);
+}  // namespace
+
+std::string generate_evaluator(const Expr& e, Evaluator w) { return split_blocks(generate_unsplit(e, w)); }
+
+namespace {
+std::string generate_unsplit(const Expr& e, Evaluator w) {
   if (w == Evaluator::Affine) return generate_affine_evaluator(e);
   if (w == Evaluator::Interval || w == Evaluator::IntervalGradient)
     return codegen::generate_interval_evaluator(e, w == Evaluator::IntervalGradient);
@@ -189,6 +225,7 @@ std::string generate_evaluator(const Expr& e, Evaluator w) {
   os << "  return v" << e.root << ";\n}\n";
   return "// Generated from: " + e.formula + "\n" + defs + os.str();
 }
+}  // namespace
 
 namespace {
 struct Section {
@@ -242,8 +279,17 @@ std::string library_sections(const std::string& lib, const std::vector<std::stri
   return out;
 }
 
+void check_device_nodes(const Expr& e) {
+  if (e.nodes.size() <= kMaxDeviceNodes) return;
+  throw Error(ErrorKind::Parse, "formula too large for the device: " + std::to_string(e.nodes.size()) +
+                                    " nodes (operations, variables and constants, each shared one once), more than "
+                                    "the limit of " + std::to_string(kMaxDeviceNodes) +
+                                    ", past which its compile would not end in useful time (docs/spec.md §7)");
+}
+
 std::string assemble_shader(const Expr& e, const std::string& pass, const std::vector<Evaluator>& evaluators,
                             const ShaderOptions& opts) {
+  check_device_nodes(e);     // before any code is generated: the compile would not end in useful time
   check_float_constants(e);  // a constant past float range would be infinite on the device
   std::vector<std::string> ops;
   for (Op op : e.ops_used()) ops.emplace_back(info(op).name);

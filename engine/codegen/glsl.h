@@ -38,6 +38,17 @@ struct ShaderOptions {
   std::vector<std::pair<std::string, std::string>> defines;
 };
 
+// The most DAG nodes a formula may have to be compiled for the device
+// (docs/spec.md §7): past it the driver's compile time, which grows faster
+// than linearly in an evaluator's size (docs/platform.md), runs to many
+// minutes, so assemble_shader rejects the formula at once as a formula
+// error (ErrorKind::Parse) naming its node count and this limit. The
+// largest model of models/, the extruded Prospero text, has 7591.
+inline constexpr size_t kMaxDeviceNodes = 8192;
+
+// Throws that error for a formula of more than kMaxDeviceNodes nodes.
+void check_device_nodes(const Expr& e);
+
 // Whether the affine evaluator takes the formula (AF bc_f_affine(AF X, AF Y,
 // AF Z), shaders/lib/affine.glsl): +, -, *, integer powers >= 0, constants.
 bool affine_supported(const Expr& e);
