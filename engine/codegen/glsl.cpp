@@ -282,7 +282,7 @@ std::string library_sections(const std::string& lib, const std::vector<std::stri
 void check_device_nodes(const Expr& e) {
   if (e.nodes.size() <= kMaxDeviceNodes) return;
   throw Error(ErrorKind::Parse, "formula too large for the device: " + std::to_string(e.nodes.size()) +
-                                    " nodes (operations, variables and constants, each shared one once), more than "
+                                    " nodes (operations, variables and constants, a shared one counted once), more than "
                                     "the limit of " + std::to_string(kMaxDeviceNodes) +
                                     ", past which its compile would not end in useful time (docs/spec.md §7)");
 }
