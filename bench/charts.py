@@ -311,6 +311,8 @@ def report(data, charts, md_dir, listed_in=None):
     L.append("")
     L.append("Regenerate: `%s`%s." % (data.get("command", "build/beamcast bench --suite " + suite),
                                        " (`make results` runs the quick suite so)" if listed_in else ""))
+    L.append("The charts this page shows are drawn into docs/charts/ by the same command; they are not tracked, "
+             "so a fresh clone shows them once it has been run.")
     L.append("")
     # Headline: default settings per method.
     t = fps_table(rows)
