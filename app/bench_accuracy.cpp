@@ -81,28 +81,6 @@ Setting analytic() {
   return s;
 }
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
-std::vector<int> split_ints(const std::string& s, const char* flag) {
-  std::vector<int> out;
-  for (const std::string& item : split(s)) {
-    char* end = nullptr;
-    long v = std::strtol(item.c_str(), &end, 10);
-    if (!end || *end || v <= 0 || v > kMaxImageSide)
-      throw Error(ErrorKind::Usage, std::string(flag) + ": '" + item + "' is not a size in [1, " +
-                                        std::to_string(kMaxImageSide) + "]");
-    out.push_back(static_cast<int>(v));
-  }
-  if (out.empty()) throw Error(ErrorKind::Usage, std::string(flag) + " needs at least one value");
-  return out;
-}
-
 // The suites. Settings: each method's default (marked) and points either side
 // of it on its quality knob, so the charts show what the knob buys.
 Suite make_suite(const std::string& name, const std::string& dir) {

@@ -3,7 +3,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <sstream>
 
+#include "scene/scene.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
 
@@ -67,6 +69,28 @@ int draw_charts(const std::string& script, const std::string& json_path, const s
   if (results_md) cmd += " --results-md '" + *results_md + "'";
   if (std::system(cmd.c_str()) != 0) throw Error(ErrorKind::Io, "chart script failed: " + cmd);
   return 0;
+}
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+std::vector<int> split_ints(const std::string& s, const char* flag) {
+  std::vector<int> out;
+  for (const std::string& item : split(s)) {
+    char* end = nullptr;
+    long v = std::strtol(item.c_str(), &end, 10);
+    if (!end || *end || v <= 0 || v > kMaxImageSide)
+      throw Error(ErrorKind::Usage, std::string(flag) + ": '" + item + "' is not a size in [1, " +
+                                        std::to_string(kMaxImageSide) + "]");
+    out.push_back(static_cast<int>(v));
+  }
+  if (out.empty()) throw Error(ErrorKind::Usage, std::string(flag) + " needs at least one value");
+  return out;
 }
 
 }  // namespace beamcast::app

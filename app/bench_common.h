@@ -26,6 +26,12 @@ void write_text_files(const std::vector<std::pair<std::string, std::string>>& fi
 // throws Error(Io) if the script fails.
 int draw_charts(const std::string& script, const std::string& json_path, const std::optional<std::string>& results_md);
 
+// A comma-separated list's non-empty items.
+std::vector<std::string> split(const std::string& s);
+// A comma-separated list of image sizes, each in [1, kMaxImageSide]; a usage
+// error naming `flag` otherwise, or when the list is empty.
+std::vector<int> split_ints(const std::string& s, const char* flag);
+
 // `beamcast bench --suite models` (app/bench_models.cpp).
 int cmd_bench_models(int argc, char** argv);
 

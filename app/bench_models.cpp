@@ -64,14 +64,6 @@ const std::map<std::string, std::string> kNotBenchmarked = {
     {"hi.vm", "56 ops in 2D (the letters \"hi\"): a test model"},
     {"quarter.vm", "9 ops in 2D (a quarter disc): a test model"}};
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
 double median(std::vector<double> v) {
   v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }), v.end());
   if (v.empty()) return kNaN;
@@ -111,8 +103,7 @@ std::string joined(const std::vector<T>& v, const char* sep) {
 int run_worker(const Args& a) {
   Scene s = load_scene(*a.get("--worker"));
   const int frames = a.get_int("--frames", 5, 1, 100);
-  std::vector<int> sizes;
-  for (const std::string& v : split(a.get("--sizes").value_or("512"))) sizes.push_back(std::stoi(v));
+  const std::vector<int> sizes = split_ints(a.get("--sizes").value_or("512"), "--sizes");
   s.image.width = s.image.height = sizes.front();
   s.image.beams_per_pixel = 1;
   const size_t nodes = parse(s.formula, s.params).nodes.size();
@@ -276,15 +267,7 @@ int cmd_bench_models(int argc, char** argv) {
   if (a.get("--worker")) return run_worker(a);
   const std::string dir = a.get("--scenes").value_or("scenes");
   const std::string models_dir = a.get("--models").value_or("models");
-  std::vector<int> sizes;
-  for (const std::string& v : split(a.get("--sizes").value_or("512,1024"))) {
-    char* end = nullptr;
-    long n = std::strtol(v.c_str(), &end, 10);
-    if (*end || n < 1 || n > kMaxImageSide)
-      throw Error(ErrorKind::Usage, "--sizes: '" + v + "' is not a size in [1, " + std::to_string(kMaxImageSide) + "]");
-    sizes.push_back(static_cast<int>(n));
-  }
-  if (sizes.empty()) throw Error(ErrorKind::Usage, "--sizes needs at least one value");
+  const std::vector<int> sizes = split_ints(a.get("--sizes").value_or("512,1024"), "--sizes");
   const int frames = a.get_int("--frames", 5, 1, 100), rounds = a.get_int("--rounds", 3, 1, 50);
   const int threads = a.get_int("--threads", 2, 1, 256);
   const double limit_s = a.get_number("--time-limit", 300.0);

@@ -42,6 +42,28 @@ inline std::string slurp(const std::filesystem::path& p) {
   return s.str();
 }
 
+// The CSV as rows of column name -> text.
+inline std::vector<std::map<std::string, std::string>> read_csv(const std::filesystem::path& p) {
+  std::istringstream in(slurp(p));
+  std::vector<std::map<std::string, std::string>> rows;
+  std::vector<std::string> header;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (!line.empty() && line.back() == ',') cells.push_back("");
+    if (header.empty()) {
+      header = cells;
+      continue;
+    }
+    EXPECT_EQ(cells.size(), header.size()) << line;
+    std::map<std::string, std::string> row;
+    for (size_t i = 0; i < header.size() && i < cells.size(); ++i) row[header[i]] = cells[i];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
 // `beamcast ARGS...` with the working directory `dir` (which must exist; the
 // captured output goes to files there). `address_limit` bytes, if not 0:
 // the child's address space (RLIMIT_AS, which binds root too), a way to make

@@ -24,28 +24,7 @@ namespace beamcast {
 namespace {
 
 namespace fs = std::filesystem;
-
-// The CSV as rows of column name -> text.
-std::vector<std::map<std::string, std::string>> read_csv(const fs::path& p) {
-  std::istringstream in(test::slurp(p));
-  std::vector<std::map<std::string, std::string>> rows;
-  std::vector<std::string> header;
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-    if (!line.empty() && line.back() == ',') cells.push_back("");
-    if (header.empty()) {
-      header = cells;
-      continue;
-    }
-    EXPECT_EQ(cells.size(), header.size()) << line;
-    std::map<std::string, std::string> row;
-    for (size_t i = 0; i < header.size() && i < cells.size(); ++i) row[header[i]] = cells[i];
-    rows.push_back(row);
-  }
-  return rows;
-}
+using test::read_csv;
 
 // `f` moved right by one pixel; the first column is empty.
 Frame shift_right(const Frame& f) {
