@@ -14,6 +14,7 @@ add_library(beamcast_fuzz_core STATIC
   ${CMAKE_SOURCE_DIR}/engine/ops/ops.cpp
   ${CMAKE_SOURCE_DIR}/engine/interval/interval.cpp
   ${CMAKE_SOURCE_DIR}/engine/expr/builder.cpp
+  ${CMAKE_SOURCE_DIR}/engine/expr/params.cpp
   ${CMAKE_SOURCE_DIR}/engine/expr/parser.cpp
   ${CMAKE_SOURCE_DIR}/engine/expr/vm.cpp
   ${CMAKE_SOURCE_DIR}/engine/cpu/evaluate.cpp
