@@ -69,34 +69,25 @@ Renderer::Renderer(const vk::Context& ctx, const Scene& scene, const RenderOptio
   // uniform, the rest (the camera's copy of them among them) storage.
   std::vector<VkDescriptorType> per_pixel_bindings(gpu::kRayBindings, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
   per_pixel_bindings[gpu::kRayBindParams] = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+  // One per-pixel pass (ray, sample, analytic): its kernel and whether its SPIR-V came from the cache.
+  auto per_pixel = [&](const char* main, std::vector<Evaluator> evaluators, const char* name) {
+    PassKernel k = build_pass_kernel(ctx, expr_, main, evaluators, so, per_pixel_bindings, name);
+    ray_ = std::move(k.kernel);
+    from_cache_ = k.spirv_from_cache;
+  };
   switch (opts.method) {
-    case Method::Ray: {
-      PassKernel k = build_pass_kernel(ctx, expr_, "ray/ray.comp",
-                                       {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, so,
-                                       per_pixel_bindings, "ray");
-      ray_ = std::move(k.kernel);
-      from_cache_ = k.spirv_from_cache;
+    case Method::Ray:
+      per_pixel("ray/ray.comp", {Evaluator::Interval, Evaluator::Point, Evaluator::Gradient}, "ray");
       break;
-    }
-    case Method::Sample: {
-      // Point sampling needs no interval code at all: a smaller shader.
-      PassKernel k = build_pass_kernel(ctx, expr_, "sample/sample.comp", {Evaluator::Point, Evaluator::Gradient},
-                                       so, per_pixel_bindings, "sample");
-      ray_ = std::move(k.kernel);
-      from_cache_ = k.spirv_from_cache;
+    case Method::Sample:  // point sampling needs no interval code at all: a smaller shader
+      per_pixel("sample/sample.comp", {Evaluator::Point, Evaluator::Gradient}, "sample");
       break;
-    }
-    case Method::Analytic: {
+    case Method::Analytic:
       // Polynomials of degree <= 4 only: anything else is the formula's
       // error (ParseError at the node that leaves the method).
       check_analytic(expr_);
-      PassKernel k = build_pass_kernel(ctx, expr_, "analytic/analytic.comp",
-                                       {Evaluator::Point, Evaluator::Gradient, Evaluator::Polynomial}, so,
-                                       per_pixel_bindings, "analytic");
-      ray_ = std::move(k.kernel);
-      from_cache_ = k.spirv_from_cache;
+      per_pixel("analytic/analytic.comp", {Evaluator::Point, Evaluator::Gradient, Evaluator::Polynomial}, "analytic");
       break;
-    }
     case Method::Beam:
       beam_ = std::make_unique<BeamScheduler>(ctx, expr_, so, opts.beam);
       // The pipelines this scene's frames use; another sample count builds its own when first rendered.
