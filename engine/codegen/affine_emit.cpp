@@ -25,9 +25,8 @@ constexpr int kAffinePowMax = 64;
 // (middle, radius) of the double interval [lo, hi] as GLSL literals: the
 // float middle and a float radius rounded up so that middle +- radius holds it.
 std::string mid_rad(double lo, double hi) {
-  float k = static_cast<float>(0.5 * (lo + hi));
-  float kr = codegen::float_up(std::max(hi - static_cast<double>(k), static_cast<double>(k) - lo));
-  return codegen::float_lit(k) + ", " + codegen::float_lit(kr);
+  const codegen::FloatMidRad k = codegen::float_mid_rad(lo, hi);
+  return codegen::float_lit(k.mid) + ", " + codegen::float_lit(k.rad);
 }
 
 // The ops whose rules are exact in the symbols up to a Taylor remainder

@@ -238,9 +238,8 @@ std::vector<float> param_buffer_data(const Expr& e) {
     if (lo != 0.0f && std::fabs(lo) < kMinNormal) lo = lo > 0.0f ? 0.0f : -kMinNormal;
     if (hi != 0.0f && std::fabs(hi) < kMinNormal) hi = hi > 0.0f ? kMinNormal : -0.0f;
     // The middle and radius as the point, gradient and affine evaluators
-    // take a constant's (const_value, affine_node's konst).
-    const float mid = static_cast<float>(0.5 * (c.lo + c.hi));
-    const float rad = codegen::float_up(std::max(c.hi - static_cast<double>(mid), static_cast<double>(mid) - c.lo));
+    // take a constant's (const_value, float_mid_rad).
+    const auto [mid, rad] = codegen::float_mid_rad(c.lo, c.hi);
     // The deferred point arithmetic counts the middle as one rounding.
     const double err = std::fmax(std::fabs(c.lo - mid), std::fabs(c.hi - mid));
     if (!(err <= std::ldexp(std::fabs(static_cast<double>(mid)), -24)) || (mid != 0.0f && std::fabs(mid) < kMinNormal))

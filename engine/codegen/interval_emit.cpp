@@ -31,6 +31,7 @@
 // the mean-value form's centre value.
 #include "codegen/interval_emit.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -63,6 +64,11 @@ float float_up(double v) {
   float f = static_cast<float>(v);
   if (static_cast<double>(f) < v) f = std::nextafter(f, INFINITY);
   return f;
+}
+
+FloatMidRad float_mid_rad(double lo, double hi) {
+  const float mid = static_cast<float>(0.5 * (lo + hi));
+  return {mid, float_up(std::max(hi - static_cast<double>(mid), static_cast<double>(mid) - lo))};
 }
 
 namespace {
