@@ -267,8 +267,8 @@ int cmd_bench_accuracy(int argc, char** argv) {
   std::printf("beamcast bench --suite %s on %s (%s): %zu scenes x %zu sizes x %zu bpp x %zu settings, median of %d\n",
               suite.name.c_str(), ctx.info().name.c_str(), ctx.info().driver.c_str(), scenes.size(),
               suite.sizes.size(), suite.bpps.size(), suite.settings.size(), frames);
-  std::printf("%-10s %5s %3s %-7s %-15s %9s %8s %7s %6s %6s %9s %9s %9s %7s\n", "scene", "size", "bpp", "method",
-              "setting", "device ms", "iv/px", "pt/px", "missed", "false", "cov err", "depth p99", "normal99",
+  std::printf("%-10s %5s %3s %-7s %-15s %9s %8s %7s %6s %6s %9s %6s %9s %9s %7s\n", "scene", "size", "bpp", "method",
+              "setting", "device ms", "iv/px", "pt/px", "missed", "false", "cov err", "/cons", "depth p99", "normal99",
               "unstable");
   std::vector<Row> rows;
   std::ostringstream scene_js;
@@ -318,10 +318,13 @@ int cmd_bench_accuracy(int argc, char** argv) {
             return x.stats.device_ms < y.stats.device_ms;
           });
           RenderResult& med = runs[runs.size() / 2];
+          MetricsOptions metrics_options;
+          metrics_options.samples_per_pixel = bpp;
           Row row{name, method_name(st.method), st.label, "", st.is_default, has_ref, size, size, bpp, med.stats,
-                  median(wall), compare(med.frame, has_ref ? ref : med.frame)};
+                  median(wall), compare(med.frame, has_ref ? ref : med.frame, metrics_options)};
           if (!has_ref) {  // only what needs no reference: NaN pixels, hits
-            row.metrics.coverage_error = Metrics::kNone;
+            row.metrics.coverage_error = row.metrics.coverage_error_ratio = Metrics::kNone;
+            row.metrics.conservative_coverage_error = Metrics::kNone;
             row.metrics.fattened = row.metrics.reference_hits = 0;
             row.metrics.depth_error_median = row.metrics.depth_error_p99 = Metrics::kNone;
             row.metrics.normal_error_median_deg = row.metrics.normal_error_p99_deg = Metrics::kNone;
@@ -338,11 +341,11 @@ int cmd_bench_accuracy(int argc, char** argv) {
             write_exr(med.frame, images + "/" + name + "_" + std::to_string(size) + "_bpp" + std::to_string(bpp) +
                                      "_" + row.method + "_" + std::to_string(&st - suite.settings.data()) + ".exr");
           const Metrics& m = row.metrics;
-          std::printf("%-10s %5d %3d %-7s %-15s %9.1f %8.2f %7.1f %6llu %6llu %9.2e %9.2e %9.2e %7.4f\n",
+          std::printf("%-10s %5d %3d %-7s %-15s %9.1f %8.2f %7.1f %6llu %6llu %9.2e %6.2f %9.2e %9.2e %7.4f\n",
                       name.c_str(), size, bpp, row.method.c_str(), st.label.c_str(), row.stats.device_ms,
                       (row.stats.interval_evals + row.stats.mean_value_evals) / double(size * size),
                       row.stats.point_evals / double(size * size), static_cast<unsigned long long>(m.missed),
-                      static_cast<unsigned long long>(m.false_hits), m.coverage_error, m.depth_error_p99,
+                      static_cast<unsigned long long>(m.false_hits), m.coverage_error, m.coverage_error_ratio, m.depth_error_p99,
                       m.normal_error_p99_deg, m.temporal_instability);
           std::fflush(stdout);
           rows.push_back(std::move(row));

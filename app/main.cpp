@@ -33,7 +33,7 @@ static const std::string kUsage =
     "  beamcast bench-eval [--boxes N] [--repeat N] [--out FILE]   interval evaluations/s\n"
     "  beamcast reference [SCENE] [-o out.exr] [--rays N] [--bpp 1|4] [--no-cache] [--width N] [--height N]\n"
     "                     [--expr F|--model M.vm] [--threads N]   the CPU reference (A, Z, N), cached; --threads 0..256 (0: all cores)\n"
-    "  beamcast compare IMAGE.exr REFERENCE.exr [--json out.json] [--csv out.csv] [--temporal IMAGE2.exr]\n";
+    "  beamcast compare IMAGE.exr REFERENCE.exr [--json out.json] [--csv out.csv] [--temporal IMAGE2.exr] [--bpp 1|4]\n";
 
 int main(int argc, char** argv) {
   if (argc < 2 || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help")) {

@@ -327,18 +327,38 @@ def report(data, charts, md_dir, listed_in=None):
                 if m in t[s]:
                     L.append("| %s | %s | " % (s, m) + " | ".join(fmt(t[s][m].get(k), 3) for k in keys) + " |")
         L.append("")
+    # Issue 21's tightness measure: the default beam method against an exactly conservative one.
+    cons = {}
+    for r in rows:
+        if r["method"] == "beam" and r.get("default_setting", True) and r.get("has_reference", True):
+            cons.setdefault(r["scene"], {})[(r["width"], r["beams_per_pixel"])] = num(
+                r["metrics"].get("coverage_error_ratio"))
+    if cons:
+        keys = sorted({k for s in cons for k in cons[s]})
+        L.append("## Coverage error over an exactly conservative method's (beam, default settings)")
+        L.append("")
+        L.append("The beam method's coverage error divided by the one a method that covers exactly the pixels "
+                 "(or, with 4 beams per pixel, the quarters) any of the reference's rays hit would score "
+                 "(docs/spec.md §4): 1 is as tight as an exactly conservative method.")
+        L.append("")
+        L.append("| surface | " + " | ".join("%d² %d bpp" % k for k in keys) + " |")
+        L.append("|---|" + "---:|" * len(keys))
+        for sname in sorted(cons):
+            L.append("| %s | " % sname + " | ".join(fmt(cons[sname].get(k), 3) for k in keys) + " |")
+        L.append("")
     L.append("## Every configuration")
     L.append("")
     L.append("| surface | size | bpp | method | setting | device ms | iv/px | mvf/px | pt/px | missed | false hits "
-             "| coverage err | depth p50 | depth p99 | normal p99 ° | NaN | unstable |")
-    L.append("|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+             "| coverage err | ÷ conservative | depth p50 | depth p99 | normal p99 ° | NaN | unstable |")
+    L.append("|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         m = r["metrics"]
         ref = r.get("has_reference", True)
-        L.append("| %s | %d² | %d | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %d | %s |" % (
+        L.append("| %s | %d² | %d | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %d | %s |" % (
             r["scene"], r["width"], r["beams_per_pixel"], r["method"], r["setting"], fmt(r["device_ms"]),
             fmt(r["interval_evals_per_px"]), fmt(r["mean_value_evals_per_px"]), fmt(r["point_evals_per_px"]),
-            m["missed"] if ref else "no ref", m["false_hits"] if ref else "no ref", fmt(num(m["coverage_error"])), fmt(num(m["depth_error_median"])),
+            m["missed"] if ref else "no ref", m["false_hits"] if ref else "no ref", fmt(num(m["coverage_error"])),
+            fmt(num(m.get("coverage_error_ratio")), 3), fmt(num(m["depth_error_median"])),
             fmt(num(m["depth_error_p99"])), fmt(num(m["normal_error_p99_deg"])), m["nan_pixels"],
             fmt(num(m.get("temporal_instability")))))
     L.append("")

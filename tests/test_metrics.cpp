@@ -324,6 +324,65 @@ TEST(MetricsOnRenders, ReferenceUnderTheSmallRotationIsNearlyStable) {
   RecordProperty("temporal_instability", std::to_string(inst));
 }
 
+// The conservative score on a hand-made reference: partly covered pixels
+// (A_ref < 1, R the quarters their rays hit) and a full one.
+TEST(Metrics, ConservativeScoreIsWhatCoveringTheHitRaysScores) {
+  Frame ref = blank(4, 2);
+  set(ref, 0, 0, 1.0f);
+  set(ref, 1, 0, 0.25f);
+  set(ref, 2, 0, 0.0625f);
+  ref.rgba[4 * 1] = 0.5f;   // R: the 16 hit rays span two quarters
+  ref.rgba[4 * 2] = 0.25f;  // R: the 4 in one quarter
+  ref.rgba[4 * 0] = 1.0f;
+  const double n = 8.0;      // pixels
+  MetricsOptions one, four;
+  four.samples_per_pixel = 4;
+  Frame conservative1 = blank(4, 2);
+  for (int i : {0, 1, 2}) set(conservative1, i, 0, 1.0f);
+  Metrics m1 = compare(conservative1, ref, one);
+  EXPECT_DOUBLE_EQ(m1.conservative_coverage_error, (0.75 + 0.9375) / n);
+  EXPECT_DOUBLE_EQ(m1.coverage_error_ratio, 1.0);
+  Frame fat = conservative1;
+  set(fat, 3, 0, 1.0f);  // one pixel more
+  EXPECT_DOUBLE_EQ(compare(fat, ref, one).coverage_error_ratio, (0.75 + 0.9375 + 1.0) / (0.75 + 0.9375));
+  Frame conservative4 = blank(4, 2);
+  set(conservative4, 0, 0, 1.0f);
+  set(conservative4, 1, 0, 0.5f);
+  set(conservative4, 2, 0, 0.25f);
+  Metrics m4 = compare(conservative4, ref, four);
+  EXPECT_DOUBLE_EQ(m4.conservative_coverage_error, (0.25 + 0.1875) / n);
+  EXPECT_DOUBLE_EQ(m4.coverage_error_ratio, 1.0);
+  // A method as tight as the rays themselves scores under 1; no reference partial pixel: no ratio.
+  EXPECT_DOUBLE_EQ(compare(ref, ref, four).coverage_error_ratio, 0.0);
+  Frame full = blank(4, 2);
+  set(full, 0, 0, 1.0f);
+  full.rgba[0] = 1.0f;
+  EXPECT_TRUE(std::isnan(compare(full, full, one).coverage_error_ratio));
+  MetricsOptions three;
+  three.samples_per_pixel = 3;
+  EXPECT_THROW(compare(ref, ref, three), Error);
+}
+
+// An interval method misses no ray's hit, at any sample's size, so it can do
+// no better than an exactly conservative method: its ratio is at least 1 (a
+// reference R wrongly large, or the score taken at the wrong samples per
+// pixel, breaks it).
+TEST(MetricsOnRenders, BeamIsNoTighterThanAnExactlyConservativeMethod) {
+  Scene s = sphere32();
+  for (int bpp : {1, 4}) {
+    s.image.beams_per_pixel = bpp;
+    Frame ref = render_reference(s, reference_options_for(s));
+    Renderer renderer(test::device(), s);
+    MetricsOptions o;
+    o.samples_per_pixel = bpp;
+    Metrics m = compare(renderer.render(s).frame, ref, o);
+    EXPECT_EQ(m.missed, 0u) << "bpp " << bpp;
+    EXPECT_GE(m.coverage_error_ratio, 1.0) << "bpp " << bpp << "\n" << to_json(m);
+    EXPECT_LT(m.coverage_error_ratio, 4.0) << "bpp " << bpp << "\n" << to_json(m);
+  }
+  test::expect_no_validation();
+}
+
 TEST(MetricsOnRenders, BeamMissesNothingTheReferenceCovers) {
   Scene s = sphere32();
   for (int bpp : {1, 4}) {

@@ -86,6 +86,46 @@ TEST(Reference, CoverageOfTheTorusMatchesTheAnalyticSamples) {
   EXPECT_EQ(m.normal, 0) << m.worst_normal_deg;
 }
 
+// R, the coverage of an exactly conservative 4-beam method, from another
+// side: pixel (i, j)'s quarter (qa, qb) with its 4x4 of the 8x8 rays is
+// pixel (2i + qa, 2j + qb) of the same view at twice the size with 4x4 rays
+// per pixel (the same rays), whose A > 0 says whether any of them hits.
+TEST(Reference, QuarterCoverageIsTheCoverageAtTwiceTheSize) {
+  for (const char* f : {"(x^2 + y^2 + z^2 + 1 - 0.16)^2 - 4*(x^2 + y^2)", "max(abs(x) - 0.8, abs(y) + abs(z) - 0.9)"}) {
+    Scene s = default_scene();
+    s.formula = f;
+    s.image.width = 40;
+    s.image.height = 28;
+    ReferenceOptions o;
+    o.depth_rays_per_side = 2;
+    const Frame small = render_reference(s, o);
+    Scene big = s;
+    big.image.width *= 2;
+    big.image.height *= 2;
+    ReferenceOptions half = o;
+    half.rays_per_side = 4;
+    half.depth_rays_per_side = 1;
+    const Frame large = render_reference(big, half);
+    int partial = 0, bad = 0;
+    std::string first;
+    for (int j = 0; j < s.image.height; ++j)
+      for (int i = 0; i < s.image.width; ++i) {
+        int quarters = 0;
+        for (int qb = 0; qb < 2; ++qb)
+          for (int qa = 0; qa < 2; ++qa)
+            quarters += large.rgba[4 * ((2 * j + qb) * static_cast<size_t>(big.image.width) + 2 * i + qa) + 3] > 0.0f;
+        const size_t k = static_cast<size_t>(j) * s.image.width + i;
+        partial += quarters == 2 || quarters == 3;
+        if (small.rgba[4 * k] != quarters / 4.0f && bad++ == 0)
+          first = "(" + std::to_string(i) + ", " + std::to_string(j) + "): R " + std::to_string(small.rgba[4 * k]) +
+                  ", quarters hit " + std::to_string(quarters);
+        EXPECT_GE(small.rgba[4 * k], small.rgba[4 * k + 3]) << "a conservative method covers what the rays hit";
+      }
+    EXPECT_EQ(bad, 0) << f << ": first " << first;
+    EXPECT_GT(partial, 10) << f << ": too few partly covered pixels to tell";
+  }
+}
+
 // Frustum culling (ReferenceOptions::cull) skips rays and proves hits, and
 // must not change the frame: A, Z and N bit for bit against casting every
 // ray, on scenes chosen to break it: perspective and orthographic, the camera
@@ -105,7 +145,8 @@ int frame_mismatches(const Frame& a, const Frame& b, std::string& first) {
   auto differ = [](float u, float v) { return std::bit_cast<uint32_t>(u) != std::bit_cast<uint32_t>(v); };
   int bad = 0;
   for (size_t k = 0; k < a.depth.size(); ++k) {
-    bool d = differ(a.rgba[4 * k + 3], b.rgba[4 * k + 3]) || differ(a.depth[k], b.depth[k]);
+    bool d = differ(a.rgba[4 * k + 3], b.rgba[4 * k + 3]) || differ(a.rgba[4 * k], b.rgba[4 * k]) ||
+             differ(a.depth[k], b.depth[k]);
     for (int c = 0; c < 3; ++c) d |= differ(a.normal[3 * k + c], b.normal[3 * k + c]);
     if (d && bad++ == 0)
       first = "pixel (" + std::to_string(k % a.width) + ", " + std::to_string(k / a.width) + "): A " +

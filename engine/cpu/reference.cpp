@@ -57,6 +57,24 @@ namespace beamcast {
 
 namespace {
 
+// The coverage an exactly conservative method with 4 samples per pixel gets
+// from these n x n rays (hit[b * n + a]): the fraction of the pixel's 2 x 2
+// quarters that any of its rays hits. A ray on a quarter's edge (odd n)
+// belongs to both quarters it touches.
+float conservative_quarters(const std::vector<char>& hit, int n) {
+  int quarters = 0;
+  for (int qb = 0; qb < 2; ++qb)
+    for (int qa = 0; qa < 2; ++qa) {
+      bool any = false;
+      // Ray a's centre (a + 0.5) / n is in quarter q's closed half [q/2, (q+1)/2].
+      auto in = [n](int a, int q) { return q == 0 ? 2 * a + 1 <= n : 2 * a + 1 >= n; };
+      for (int b = 0; b < n && !any; ++b)
+        for (int a = 0; a < n && !any; ++a) any = in(a, qa) && in(b, qb) && hit[b * n + a];
+      quarters += any;
+    }
+  return static_cast<float>(quarters) / 4.0f;
+}
+
 // Rays o + w d with o and d per axis in intervals, w >= 0: one ray (point
 // intervals), or the hull of an image rectangle's rays.
 struct Span {
@@ -448,20 +466,25 @@ Frame render_reference(const Scene& scene, const ReferenceOptions& opts,
           // Keep the nearest hit of the rays through (i + x, j + y), x and y
           // at the centres of an m x m grid; returns the number of hits.
           // With coverage_only, only whether each ray hits (reference_any_hit).
-          // With `only`, skip the rays it marks as misses.
-          auto cast = [&](int m, bool coverage_only = false, const std::vector<char>* only = nullptr) {
+          // With `only`, skip the rays it marks as misses; with `record`,
+          // mark the rays that hit in it.
+          auto cast = [&](int m, bool coverage_only = false, const std::vector<char>* only = nullptr,
+                          std::vector<char>* record = nullptr) {
             int hits = 0;
             for (int b = 0; b < m; ++b)
               for (int a = 0; a < m; ++a) {
                 if (only && !(*only)[b * m + a]) continue;
                 Ray r = camera_ray(cam, i + (a + 0.5) / m, j + (b + 0.5) / m);
                 if (coverage_only) {
-                  hits += reference_any_hit(e, scene.bounds, r, cam.near, opts);
+                  const bool any = reference_any_hit(e, scene.bounds, r, cam.near, opts);
+                  hits += any;
+                  if (record) (*record)[b * m + a] = any;
                   continue;
                 }
                 ReferenceHit h = reference_first_hit(e, scene.bounds, r, cam.near, opts);
                 if (h.w < 0.0) continue;
                 ++hits;
+                if (record) (*record)[b * m + a] = 1;
                 glm::dvec3 p = r.o + h.w * r.d;
                 double z = glm::length(p - cam.eye);
                 if (z < f.depth[k]) {
@@ -483,16 +506,12 @@ Frame render_reference(const Scene& scene, const ReferenceOptions& opts,
           // Culled, the coverage rays that hit are known (a ray whose
           // any-hit search misses has no first root either: the same tree),
           // so the fallback to their nearest hit casts only those, in order.
-          std::vector<char> hit;
-          int hits;
-          if (opts.cull && depth_rays) {
-            hit.assign(static_cast<size_t>(n) * n, 0);
-            hits = cover(cover, i, j, 0, n, 0, n, maybe, hit);
-          } else {
-            hits = cast(n, depth_rays);
-          }
-          if (hits > 0 && depth_rays && cast(opts.depth_rays_per_side) == 0) cast(n, false, hit.empty() ? nullptr : &hit);
+          std::vector<char> hit(static_cast<size_t>(n) * n, 0);
+          const bool culled = opts.cull && depth_rays;
+          const int hits = culled ? cover(cover, i, j, 0, n, 0, n, maybe, hit) : cast(n, depth_rays, nullptr, &hit);
+          if (hits > 0 && depth_rays && cast(opts.depth_rays_per_side) == 0) cast(n, false, culled ? &hit : nullptr);
           f.rgba[4 * k + 3] = static_cast<float>(hits) / (n * n);
+          f.rgba[4 * k] = conservative_quarters(hit, n);
         }
       int done = ++tiles_done;
       if (progress) {

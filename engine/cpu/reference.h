@@ -79,8 +79,11 @@ ReferenceHit reference_first_hit(const Expr& e, const std::array<double, 6>& bou
 bool reference_any_hit(const Expr& e, const std::array<double, 6>& bounds, const Ray& ray, double near,
                        const ReferenceOptions& opts);
 
-// Renders the scene's coverage (A), depth (Z) and normal (N) on the CPU;
-// colour channels are left at 0. Z is finite exactly where A > 0. `pixel_filter`, if given, selects the pixels
+// Renders the scene's coverage (A), depth (Z) and normal (N) on the CPU.
+// R holds the coverage an exactly conservative method with 4 samples per
+// pixel would get from the same rays (the fraction of the pixel's quarters
+// any of its rays hits; metrics/metrics.h scores methods against it); G and
+// B are 0. Z is finite exactly where A > 0. `pixel_filter`, if given, selects the pixels
 // to compute (others stay empty); `progress` is called with the fraction done.
 Frame render_reference(const Scene& scene, const ReferenceOptions& opts,
                        const std::function<bool(int, int)>& pixel_filter = {},

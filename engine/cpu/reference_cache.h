@@ -7,7 +7,7 @@
 // ReferenceOptions rays_per_side, depth_tol, budget and depth_rays_per_side,
 // plus kReferenceCacheVersion. Not in the key: beams_per_pixel (the reference
 // casts n x n rays per pixel whatever it is; it matters only through
-// depth_rays_per_side, see reference_options_for), shading (it leaves colour at 0), the
+// depth_rays_per_side, see reference_options_for), shading (it draws no colour), the
 // render method and its knobs, and the thread count (the result does not
 // depend on it). Doubles enter the key in round-trip form (%.17g).
 //
@@ -28,7 +28,7 @@ namespace beamcast {
 
 // Bump whenever render_reference's algorithm or output changes, so old files
 // are no longer matched.
-inline constexpr int kReferenceCacheVersion = 1;
+inline constexpr int kReferenceCacheVersion = 2;
 
 // The canonical key text (one line; also stored in the cached file).
 std::string reference_cache_key(const Scene& scene, const ReferenceOptions& opts);

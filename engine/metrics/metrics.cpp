@@ -89,6 +89,8 @@ void for_each_field(const Metrics& m, F&& f) {
   f("nan_pixels", m.nan_pixels);
   f("z_inconsistent", m.z_inconsistent);
   f("coverage_error", m.coverage_error);
+  f("conservative_coverage_error", m.conservative_coverage_error);
+  f("coverage_error_ratio", m.coverage_error_ratio);
   f("depth_error_median", m.depth_error_median);
   f("depth_error_p99", m.depth_error_p99);
   f("normal_error_median_deg", m.normal_error_median_deg);
@@ -125,7 +127,9 @@ Metrics compare(const Frame& image, const Frame& reference, const MetricsOptions
     return false;
   };
 
-  double coverage_sum = 0.0;
+  if (opts.samples_per_pixel != 1 && opts.samples_per_pixel != 4)
+    throw Error(ErrorKind::Usage, "samples per pixel must be 1 or 4, not " + std::to_string(opts.samples_per_pixel));
+  double coverage_sum = 0.0, conservative_sum = 0.0;
   std::vector<double> depth_err, normal_err;
   for (int j = 0; j < H; ++j)
     for (int i = 0; i < W; ++i) {
@@ -140,7 +144,12 @@ Metrics compare(const Frame& image, const Frame& reference, const MetricsOptions
         m.missed_full += reference.rgba[4 * k + 3] == 1.0f;
       }
       if (hit && !ref_hit) ++(ref_hit_near(i, j) ? m.fattened : m.false_hits);
-      coverage_sum += std::fabs(static_cast<double>(coverage(image, k)) - coverage(reference, k));
+      const double a_ref = coverage(reference, k);
+      coverage_sum += std::fabs(static_cast<double>(coverage(image, k)) - a_ref);
+      // A conservative method covers at least what the rays hit, so |c - A_ref| = c - A_ref
+      // (max: a reference written before R held the quarters has R = 0 there).
+      if (ref_hit)
+        conservative_sum += (opts.samples_per_pixel == 1 ? 1.0 : std::max<double>(reference.rgba[4 * k], a_ref)) - a_ref;
       // Depth and normal only where both cover the whole pixel.
       if (image.rgba[4 * k + 3] == 1.0f && reference.rgba[4 * k + 3] == 1.0f) {
         ++m.full_both;
@@ -149,6 +158,8 @@ Metrics compare(const Frame& image, const Frame& reference, const MetricsOptions
       }
     }
   m.coverage_error = coverage_sum / static_cast<double>(m.pixels);
+  m.conservative_coverage_error = conservative_sum / static_cast<double>(m.pixels);
+  if (conservative_sum > 0.0) m.coverage_error_ratio = coverage_sum / conservative_sum;
   m.depth_error_median = percentile(depth_err, 50.0);
   m.depth_error_p99 = percentile(depth_err, 99.0);
   m.normal_error_median_deg = percentile(normal_err, 50.0);

@@ -33,6 +33,13 @@
 //   `fattened`, not as an error.
 // - coverage error: mean over all pixels of |A − A_ref| (a non-finite A is
 //   taken as 0).
+// - conservative coverage error: the coverage error an exactly conservative
+//   method with the render's samples per pixel would score from the
+//   reference's own rays: A = 1 wherever any ray hits (1 sample per pixel),
+//   or the fraction of quarters any ray hits (4: the reference's R channel).
+//   coverage_error_ratio is coverage error over it: 1 for such a method, more
+//   for one that fattens further (NaN where the reference has no partial
+//   pixel).
 // - depth error: |Z − Z_ref| / Z_ref over the pixels with A == 1 in both
 //   ("fully covered", counted in `full_both`), median and 99th percentile.
 //   A non-finite error (Z NaN or inf on a full pixel) counts as +inf.
@@ -58,6 +65,9 @@ struct MetricsOptions {
   // Silhouette fattening exempted from false hits, in pixels of Chebyshev
   // distance: §4 expects one pixel of a conservative method.
   int fattening_radius = 1;
+  // The render's samples (beams) per pixel, 1 or 4: the conservative method
+  // the coverage error is scored against.
+  int samples_per_pixel = 1;
 };
 
 struct Metrics {
@@ -78,6 +88,8 @@ struct Metrics {
   uint64_t nan_pixels = 0;
   uint64_t z_inconsistent = 0;  // method: hit status by A disagrees with Z finite
   double coverage_error = 0.0;  // mean |A - A_ref|
+  double conservative_coverage_error = 0.0;  // the same for an exactly conservative method
+  double coverage_error_ratio = kNone;        // coverage_error / conservative_coverage_error
   double depth_error_median = kNone, depth_error_p99 = kNone;          // relative
   double normal_error_median_deg = kNone, normal_error_p99_deg = kNone;  // degrees
   // Not computed by compare(): the caller fills it from temporal_instability
