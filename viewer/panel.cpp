@@ -157,8 +157,9 @@ void Viewer::draw_hud() {
   ImGui::Text("render %.1f ms wall, %.1f ms device", s.wall_ms, s.device_ms);
   ImGui::Text("evaluations/px: %.2f interval", s.interval_evals / px);
   ImGui::Text("  + %.2f mean-value, %.2f point", s.mean_value_evals / px, s.point_evals / px);
-  ImGui::Text("undecided %llu, singular %llu%s", static_cast<unsigned long long>(s.undecided),
-              static_cast<unsigned long long>(s.singular), s.overflows ? ", QUEUE OVERFLOW" : "");
+  ImGui::Text("undecided %llu, weak normals %llu (singular %llu)%s", static_cast<unsigned long long>(s.undecided),
+              static_cast<unsigned long long>(s.weak_normals), static_cast<unsigned long long>(s.singular),
+              s.overflows ? ", QUEUE OVERFLOW" : "");
   ImGui::Text("compile %.0f ms%s", s.compile_ms, s.spirv_from_cache ? " (SPIR-V cached)" : "");
   if (!s.beams_per_level.empty()) {
     std::string levels;

@@ -262,6 +262,7 @@ RenderResult Renderer::render(const Scene& scene) {
   s.undecided_beams = c[gpu::kCounterUndecided];
   s.undecided = s.undecided_beams + c[gpu::kCounterUndecidedSearch];
   s.singular = c[gpu::kCounterSingular];
+  s.weak_normals = c[gpu::kCounterWeakNormal];
   s.compile_ms = compile_ms_;
   s.pipelines_built = beam_ ? beam_->pipelines_built() : 1;
   s.warmup_ms = warmup_ms_;
@@ -308,7 +309,7 @@ std::string to_json(const RenderStats& s) {
      << ",\n  \"interval_evals\": " << s.interval_evals << ",\n  \"mean_value_evals\": " << s.mean_value_evals
      << ",\n  \"point_evals\": " << s.point_evals
      << ",\n  \"undecided\": " << s.undecided << ",\n  \"undecided_beams\": " << s.undecided_beams
-     << ",\n  \"singular_normals\": " << s.singular
+     << ",\n  \"singular_normals\": " << s.singular << ",\n  \"weak_normals\": " << s.weak_normals
      << ",\n  \"queue_overflows\": " << s.overflows << ",\n  \"probe_resolved\": " << s.probe_resolved
      << ",\n  \"fallback_pixels\": " << s.fallback_pixels
      << ",\n  \"device_memory_bytes\": " << s.device_memory_bytes << ",\n  \"beams_per_level\": [";

@@ -56,6 +56,9 @@ struct RenderStats {
   // undecided: searches that ran out of budget, beams and centre rays; of them
   // undecided_beams the beam caster's beams (the rest its shading's searches).
   uint64_t interval_evals = 0, point_evals = 0, undecided = 0, singular = 0;
+  // Hits whose gradient was not trusted at the pixel's scale (docs/spec.md
+  // §1 "Hit, depth, normal"), shaded without the highlight; singular ones included.
+  uint64_t weak_normals = 0;
   uint64_t undecided_beams = 0;
   uint64_t overflows = 0;  // beam: queue entries with no room (render() throws on any: the queues hold every cell)
   // beam: the casts' evaluations of their tight form besides the natural

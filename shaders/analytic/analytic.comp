@@ -64,15 +64,18 @@ void main() {
       }
       vec3 p = o + t * d;
       // The normal from the gradient at the root (surface_normal's rule,
-      // without a second evaluation).
+      // without a second evaluation: a root to float resolution has no
+      // Newton step to take).
       float len = length(g.yzw);
       vec3 nrm;
+      bool matte = !gradient_trusted(g, len, pixel_footprint(t));
+      if (matte) g_weak++;
       if (len > 0.0 && !isinf(len) && !isnan(len)) nrm = g.yzw / len;
       else {
         g_singular++;
         nrm = -normalize(d);
       }
-      rgb += shade(nrm, d);
+      rgb += shade(nrm, d, matte);
       hits += 1.0;
       float z = length(p - g_eye);
       if (z < zmin) { zmin = z; nmin = nrm; }

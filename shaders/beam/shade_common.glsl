@@ -157,10 +157,12 @@ uint start_level(float len, float piece_len, float per) {
 // Adds a hit sample to the pixel's sums: the shade at depth t on its centre
 // ray (no root, t < 0: the piece's middle).
 void shade_sample(vec3 o, vec3 d, vec2 piece, float t, inout Acc acc) {
-  if (t < 0.0) t = 0.5 * (piece.x + piece.y);
+  const bool root = t >= 0.0;
+  if (!root) t = 0.5 * (piece.x + piece.y);
   vec3 p = o + t * d;
-  vec3 nrm = surface_normal(p, d);
-  acc.rgb += shade(nrm, d);
+  bool matte;
+  vec3 nrm = surface_normal(o, d, t, root, matte);
+  acc.rgb += shade(nrm, d, matte);
   acc.hits += 1.0;
   float z = length(p - g_eye);
   if (z < acc.zmin) {

@@ -37,9 +37,9 @@ void main() {
   // shading.
   uint s = fp.samples_per_side, n = s * s, need = 0u;
   // The allowance shared by the samples' two searches each, after their
-  // marches and refinements and the loops over the samples: each search's
-  // outcome is its own, whatever pixels share its subgroup.
-  g_search_cap = search_cap(2u * n, n * (kMaxMarchSteps + kRefineIterations + 8u) + 8u);
+  // marches, refinements and normals and the loops over the samples: each
+  // search's outcome is its own, whatever pixels share its subgroup.
+  g_search_cap = search_cap(2u * n, n * (kMaxMarchSteps + kRefineIterations + kNormalSteps + 8u) + 8u);
   vec2 pieces[4];
   float ts[4];
   for (uint k = 0u; k < n; ++k) {

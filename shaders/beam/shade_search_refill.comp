@@ -17,7 +17,7 @@ layout(push_constant) uniform P { ShadeSearchPass pc; };
 // iterations, as lavapipe's limit does, and is the same on every lane. Each
 // outer iteration also passes the refinement's loop (search_end below): at
 // least one iteration of the limit's even where no lane refines, as every
-// loop in a branch no lane takes. Once g_loops reaches kRefillLoopCap the
+// loop in a branch no lane takes, and the normal's (surface_normal). Once g_loops reaches kRefillLoopCap the
 // invocation stops, leaving its pixel in progress and those it has not taken
 // unwritten; the retry pass (shade_search.comp, one pixel per invocation)
 // searches every pixel of the queue this pass did not write, from its start
@@ -25,12 +25,12 @@ layout(push_constant) uniform P { ShadeSearchPass pc; };
 // pixels shared its subgroup (which follows thread timing), and a subgroup
 // the device's limit cuts short of the count (loops no pass counts: see
 // loop_allowance_spent) loses no pixel either.
-const uint kRefillLoopCap = kLoopAllowance - 2u * (kRefineIterations + 2u);
+const uint kRefillLoopCap = kLoopAllowance - 2u * (kRefineIterations + kNormalSteps + 2u);
 
 void main() {
   load_camera();
   // shade_search.comp's cap with one sample per pixel, the retry's.
-  g_search_cap = search_cap(2u, kMaxMarchSteps + kRefineIterations + 16u);
+  g_search_cap = search_cap(2u, kMaxMarchSteps + kRefineIterations + kNormalSteps + 16u);
   uint count = min(counters[pc.count_slot], pc.in_capacity);
   uint lanes = gl_NumWorkGroups.x * (kLocalSide2D * kLocalSide2D);
   uint i = gl_WorkGroupID.x * (kLocalSide2D * kLocalSide2D) + gl_LocalInvocationIndex;
@@ -43,7 +43,7 @@ void main() {
   bool far = false;
   uint iv0 = 0u, pt0 = 0u;  // this invocation's evaluation counts when the pixel started
   for (;;) {
-    g_loops += 2u;  // this iteration, and the refinement loop's pass
+    g_loops += 2u + kNormalSteps;  // this iteration, the refinement loop's pass and the normal's
     if (g_loops >= kRefillLoopCap) break;
     if (!live && i < count) {
       pixel = queue[pc.in_queue + i].x;

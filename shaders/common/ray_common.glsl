@@ -4,7 +4,7 @@
 // and the counters. Expects `fp` (FrameParams) and `counters` declared by
 // the including pass; calls only the point and gradient evaluators.
 
-uint g_interval_evals = 0u, g_point_evals = 0u, g_undecided = 0u, g_singular = 0u;
+uint g_interval_evals = 0u, g_point_evals = 0u, g_undecided = 0u, g_singular = 0u, g_weak = 0u;
 
 // The loop allowance (kLoopAllowance, shaders/common/types.h) as a pass
 // spends it. g_search_cap: nodes one search may visit, the budget or the
@@ -89,23 +89,75 @@ float refine_sign_change(vec3 o, vec3 d, float ta, float tb, float fa, float fb)
   return 0.5 * (ta + tb);
 }
 
-// The unit normal at p (the normalised gradient), or a fallback facing the
-// eye where the gradient vanishes or is not finite (counted).
-vec3 surface_normal(vec3 p, vec3 d) {
-  vec4 g = bc_f_gradient(p);
-  float len = length(g.yzw);
-  if (len > 0.0 && !isinf(len) && !isnan(len)) return g.yzw / len;
-  g_singular++;
-  return -normalize(d);
+// The world size of a pixel at depth t along a ray of make_ray: its rays
+// fan out by 2 k / height per unit of depth (perspective) or lie that far
+// apart (orthographic).
+float pixel_footprint(float t) {
+  return (fp.ortho == 0u ? t : 1.0) * 2.0 * fp.half_height / float(fp.size.y);
 }
 
-vec3 shade(vec3 nrm, vec3 d) {
+// Whether a gradient (value g.x, gradient g.yzw of length len) is trusted at
+// the pixel's scale h: the first-order model of F puts its zero within h
+// (|F| <= |grad F| h). Not at a point off the surface (a fattened pixel's
+// piece middle, a feature thinner than the beam), nor where the gradient
+// vanishes against F's own rounding (near a singular point).
+bool gradient_trusted(vec4 g, float len, float h) {
+  return len > 0.0 && !isinf(len) && !isnan(len) && abs(g.x) <= len * h;
+}
+
+// The unit normal at o + t d: the normalised gradient where it is trusted
+// (gradient_trusted; `root`: t is a root of F on the ray, else, as a
+// fattened pixel's piece middle, the point is off the surface and its
+// gradient is not the surface's, and the normal is its part across the
+// ray, below); elsewhere (counted in g_weak) up to
+// kNormalSteps - 1 Newton steps toward F = 0, each at most a pixel so that
+// the point stays in the pixel's neighbourhood, for a point where it is
+// trusted, else the last gradient's direction with `matte` set, so the
+// shade leaves out the highlight a stray direction makes bright. Where the
+// gradient vanishes or is not finite, a fallback facing the eye (counted in
+// g_singular). One gradient call site, in a loop: each call of an evaluator
+// is inlined whole.
+vec3 surface_normal(vec3 o, vec3 d, float t, bool root, out bool matte) {
+  const float h = pixel_footprint(t);
+  vec3 q = o + t * d;
+  vec4 g = vec4(0.0);
+  float len = 0.0;
+  bool trusted = false;
+  for (int i = 0; i < kNormalSteps; ++i) {
+    g = bc_f_gradient(q);
+    len = length(g.yzw);
+    trusted = (root || i > 0) && gradient_trusted(g, len, h);
+    if (i == 0 && !trusted) g_weak++;
+    if (trusted || !(len > 0.0 && !isinf(len) && !isnan(len))) break;
+    q -= clamp(g.x / len, -h, h) * (g.yzw / len);
+  }
+  matte = !trusted;
+  if (!(len > 0.0 && !isinf(len) && !isnan(len))) {
+    g_singular++;
+    return -normalize(d);
+  }
+  vec3 n = g.yzw / len;
+  if (root) return n;
+  // The ray misses the surface, passing it within the pixel: where the
+  // surface is nearest the ray its normal is perpendicular to the ray, so
+  // the silhouette's normal is the gradient's part across the ray, tilted
+  // toward the side the gradient faces by a hundredth, so that shade()
+  // lights the same side of it.
+  vec3 e = normalize(d);
+  float along = dot(n, e);
+  vec3 across = n - along * e;
+  float l = length(across);
+  return l > 1e-3 ? normalize(across / l + (along < 0.0 ? -1e-2 : 1e-2) * e) : n;
+}
+
+// matte: no highlight (a normal surface_normal did not trust).
+vec3 shade(vec3 nrm, vec3 d, bool matte) {
   vec3 v = -normalize(d);
   vec3 ns = dot(nrm, v) < 0.0 ? -nrm : nrm;  // light the side the eye sees
   vec3 l = fp.light;
   float diffuse = max(dot(ns, l), 0.0);
   // Blinn-Phong: exponent 48 and weight 0.35 give a small, soft highlight.
-  float spec = 0.35 * pow(max(dot(ns, normalize(l + v)), 0.0), 48.0);
+  float spec = matte ? 0.0 : 0.35 * pow(max(dot(ns, normalize(l + v)), 0.0), 48.0);
   return fp.color * (0.15 + 0.85 * diffuse) + vec3(spec);
 }
 
@@ -115,4 +167,5 @@ void flush_counters() {
   if (g_point_evals > 0u) atomicAdd(counters[kCounterPointEvals], g_point_evals);
   if (g_undecided > 0u) atomicAdd(counters[kCounterUndecidedSearch], g_undecided);
   if (g_singular > 0u) atomicAdd(counters[kCounterSingular], g_singular);
+  if (g_weak > 0u) atomicAdd(counters[kCounterWeakNormal], g_weak);
 }

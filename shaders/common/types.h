@@ -44,6 +44,11 @@ BC_CONST kRefineIterations = 42;
 // to the interval search, which covers it whole (the `window` knob allows far
 // more steps than the allowance).
 BC_CONST kMaxMarchSteps = 512;
+// Gradient evaluations of a normal at most (surface_normal,
+// shaders/common/ray_common.glsl): the one at the hit and up to two Newton
+// steps toward the surface where it is not trusted; the passes count them as
+// loop iterations.
+BC_CONST kNormalSteps = 3;
 
 // Persistent passes (the casts, shading's refilling search) give each lane
 // at most this many beams or pixels: their counted iterations cap the
@@ -86,7 +91,10 @@ BC_CONST kHitsSlot = kMaxBeamLevels - 3;
 BC_CONST kCounterLevelEvals = kCounterQueue + kMaxBeamLevels;  // + level: interval evaluations of that grid
 // + level: beams of a probed grid that the probe could not settle (then cast)
 BC_CONST kCounterProbeCast = kCounterLevelEvals + kMaxBeamLevels;
-BC_CONST kCounterCount = kCounterProbeCast + kMaxBeamLevels;
+// Hits whose normal was not trusted (surface_normal): shaded without the
+// highlight, or with the fallback where the gradient vanished.
+BC_CONST kCounterWeakNormal = kCounterProbeCast + kMaxBeamLevels;
+BC_CONST kCounterCount = kCounterWeakNormal + 1;
 // The casts' enclosures of F over a piece (shaders/beam/cast.comp's
 // BC_CAST_FORM; the host's CastForm): macros, so the GLSL preprocessor
 // picks the code by them.

@@ -20,9 +20,9 @@ void main() {
   if (px.x >= fp.size.x || px.y >= fp.size.y) return;
   uint s = fp.samples_per_side;
   // The allowance shared by the pixel's searches (the loops over samples
-  // take a few iterations more): each search's outcome is its own, whatever
+  // and the normals' take a few iterations more): each search's outcome is its own, whatever
   // pixels share its subgroup.
-  g_search_cap = search_cap(s * s, 16u);
+  g_search_cap = search_cap(s * s, 16u + s * s * kNormalSteps);
   vec3 rgb = vec3(0.0);
   float hits = 0.0, zmin = uintBitsToFloat(0x7f800000u);
   vec3 nmin = vec3(0.0);
@@ -38,8 +38,9 @@ void main() {
         continue;
       }
       vec3 p = o + t * d;
-      vec3 nrm = surface_normal(p, d);
-      rgb += shade(nrm, d);
+      bool matte;
+      vec3 nrm = surface_normal(o, d, t, true, matte);
+      rgb += shade(nrm, d, matte);
       hits += 1.0;
       float z = length(p - g_eye);
       if (z < zmin) { zmin = z; nmin = nrm; }

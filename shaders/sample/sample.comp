@@ -117,8 +117,9 @@ void main() {
         continue;
       }
       vec3 p = o + t * d;
-      vec3 nrm = surface_normal(p, d);
-      rgb += shade(nrm, d);
+      bool matte;
+      vec3 nrm = surface_normal(o, d, t, true, matte);
+      rgb += shade(nrm, d, matte);
       hits += 1.0;
       float z = length(p - g_eye);
       if (z < zmin) { zmin = z; nmin = nrm; }
