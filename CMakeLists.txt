@@ -82,6 +82,7 @@ target_compile_definitions(beamcast_engine PUBLIC GLM_FORCE_RADIANS)
 # The CPU reference switches the rounding mode (fesetround): the compiler must
 # not constant-fold or reorder floating point across those switches.
 set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/interval/interval.cpp ${CMAKE_SOURCE_DIR}/engine/cpu/evaluate.cpp
+  ${CMAKE_SOURCE_DIR}/engine/cpu/preview_tape.cpp
   PROPERTIES COMPILE_OPTIONS "-frounding-math;-fno-fast-math")
 
 bc_no_vptr_check(${CMAKE_SOURCE_DIR}/engine/codegen/compiler.cpp)

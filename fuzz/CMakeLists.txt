@@ -18,6 +18,8 @@ add_library(beamcast_fuzz_core STATIC
   ${CMAKE_SOURCE_DIR}/engine/expr/parser.cpp
   ${CMAKE_SOURCE_DIR}/engine/expr/vm.cpp
   ${CMAKE_SOURCE_DIR}/engine/cpu/evaluate.cpp
+  ${CMAKE_SOURCE_DIR}/engine/cpu/preview_tape.cpp
+  ${CMAKE_SOURCE_DIR}/engine/cpu/preview.cpp
   ${CMAKE_SOURCE_DIR}/engine/scene/scene.cpp
   ${CMAKE_SOURCE_DIR}/engine/scene/scene_model.cpp
   ${CMAKE_SOURCE_DIR}/engine/scene/knobs.cpp
@@ -30,6 +32,7 @@ target_compile_options(beamcast_fuzz_core PUBLIC ${BC_FUZZ_SANITIZE} PRIVATE -fs
 target_link_options(beamcast_fuzz_core PUBLIC ${BC_FUZZ_SANITIZE})
 target_link_libraries(beamcast_fuzz_core PUBLIC glm::glm tomlplusplus::tomlplusplus)
 set_source_files_properties(${CMAKE_SOURCE_DIR}/engine/interval/interval.cpp ${CMAKE_SOURCE_DIR}/engine/cpu/evaluate.cpp
+  ${CMAKE_SOURCE_DIR}/engine/cpu/preview_tape.cpp
   PROPERTIES COMPILE_OPTIONS "-frounding-math;-fno-fast-math")
 
 foreach(t formula vm scene command_line)
