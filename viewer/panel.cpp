@@ -63,7 +63,7 @@ void Viewer::draw_surface_section() {
   }
   SurfaceStatus st = worker_->status();
   if (st.building) {
-    ImGui::TextColored(kBusyColour, "compiling...");
+    ImGui::TextColored(kBusyColour, "building: a CPU preview until it is compiled");
   } else if (st.error) {
     // The formula error's message holds the formula with a caret under the
     // column; the default font is fixed-width, so the caret lines up.

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 
 namespace beamcast::viewer {
@@ -62,16 +63,35 @@ std::vector<uint8_t> to_rgba8(const Frame& f) {
   return out;
 }
 
-RenderWorker::RenderWorker(const vk::Context& ctx, std::function<void()> wake, int nice)
-    : ctx_(ctx), wake_(std::move(wake)), nice_(nice), editor_(ctx), thread_([this] { run(); }) {}
+void cpu_preview_size(size_t ops, int w, int h, int level, int& pw, int& ph) {
+  // The cost model (docs/architecture.md, "The viewer"): about a
+  // microsecond per pixel and tape instruction on one core (some twenty
+  // enclosures a pixel); pruning makes CSG models cheaper than that.
+  constexpr double kMsPerPixelOp = 1e-3;
+  const double pixels = kFirstPreviewMs / (kMsPerPixelOp * static_cast<double>(std::max<size_t>(ops, 1)));
+  const double full = static_cast<double>(w) * h;
+  double scale = std::sqrt(std::min(1.0, std::max(pixels, 64.0) / full)) * std::ldexp(1.0, level);
+  scale = std::min(scale, 1.0);
+  pw = std::clamp(static_cast<int>(std::lround(w * scale)), 1, w);
+  ph = std::clamp(static_cast<int>(std::lround(h * scale)), 1, h);
+}
+
+RenderWorker::RenderWorker(const vk::Context& ctx, std::function<void()> wake, int nice, SurfaceEditor::Factory factory)
+    : ctx_(ctx),
+      wake_(std::move(wake)),
+      nice_(nice),
+      editor_(factory ? SurfaceEditor(std::move(factory)) : SurfaceEditor(ctx)),
+      thread_([this] { run(); }) {}
 
 RenderWorker::~RenderWorker() {
   {
     std::lock_guard<std::mutex> lock(mu_);
     stop_ = true;
   }
+  cancel_ = true;
   cv_.notify_all();
   thread_.join();
+  editor_.wait_build();  // its callback uses mu_ and cv_, which go first
 }
 
 void RenderWorker::post(RenderJob job) {
@@ -79,6 +99,7 @@ void RenderWorker::post(RenderJob job) {
     std::lock_guard<std::mutex> lock(mu_);
     pending_ = std::move(job);
   }
+  cancel_ = true;
   cv_.notify_all();
 }
 
@@ -96,7 +117,7 @@ SurfaceStatus RenderWorker::status() const {
 
 bool RenderWorker::busy() const {
   std::lock_guard<std::mutex> lock(mu_);
-  return rendering_ || pending_.has_value();
+  return rendering_ || pending_.has_value() || status_.building || more_preview_;
 }
 
 void RenderWorker::rethrow() const {
@@ -104,38 +125,101 @@ void RenderWorker::rethrow() const {
   if (fatal_) std::rethrow_exception(fatal_);
 }
 
+bool RenderWorker::preview(const RenderJob& job, const Scene& surface, int level, RenderOutput& out) {
+  std::string k = surface.formula + "|params";
+  for (const auto& [name, value] : surface.params) k += "|" + name + "=" + std::to_string(value);
+  if (k != preview_key_) {
+    try {
+      preview_expr_ = parse(surface.formula, surface.params);
+    } catch (const Error&) {  // (the editor reports it)
+      preview_key_.clear();
+      return false;
+    }
+    preview_tape_ = make_preview_tape(preview_expr_);
+    preview_key_ = k;
+  }
+  Scene view = job.scene;
+  view.formula = surface.formula;
+  view.params = surface.params;
+  view.bounds = surface.bounds;
+  cpu_preview_size(preview_tape_.size(), job.scene.image.width, job.scene.image.height, level, view.image.width,
+                   view.image.height);
+  PreviewOptions po;
+  po.cancel = &cancel_;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!render_preview(preview_expr_, preview_tape_, view, out.frame, po)) return false;
+  out.stats.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  out.rgba8 = to_rgba8(out.frame);
+  out.cpu_preview = true;
+  out.formula = surface.formula;
+  out.generation = job.generation;
+  out.stage = job.stage;
+  out.surface_version = editor_.version();
+  larger_preview_ = view.image.width < job.scene.image.width || view.image.height < job.scene.image.height;
+  return true;
+}
+
 void RenderWorker::run() {
   lower_priority(nice_);
+  editor_.set_on_built([this] {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      built_ = true;
+    }
+    cancel_ = true;
+    cv_.notify_all();
+  });
   for (;;) {
     RenderJob job;
+    bool new_job = false;
     {
       std::unique_lock<std::mutex> lock(mu_);
-      cv_.wait(lock, [&] { return stop_ || pending_.has_value(); });
+      cv_.wait(lock, [&] { return stop_ || pending_.has_value() || built_ || (more_preview_ && last_job_); });
       if (stop_) return;
-      job = std::move(*pending_);
-      pending_.reset();
+      if (pending_) {
+        job = std::move(*pending_);
+        pending_.reset();
+        new_job = true;
+      } else if (last_job_) {
+        job = *last_job_;  // a build landed, or a larger preview follows
+      } else {
+        built_ = false;
+        continue;
+      }
+      built_ = more_preview_ = false;
+      cancel_ = false;
       rendering_ = true;
     }
     try {
-      // A new surface: say so first (the panel shows "compiling"), since
-      // building it may take seconds.
-      bool is_new = !editor_.has_surface() ||
-                    SurfaceEditor::key(job.scene, job.options) != SurfaceEditor::key(editor_.surface(), editor_.options());
-      if (is_new) {
-        std::lock_guard<std::mutex> lock(mu_);
-        status_.building = true;
+      if (new_job) {
+        // A new surface, or a moving camera, starts the previews small again.
+        if (job.stage == Stage::Preview || !last_job_ || last_job_->scene.formula != job.scene.formula ||
+            last_job_->scene.params != job.scene.params)
+          preview_level_ = 0;
+        last_job_ = job;
       }
-      if (is_new) wake_();
-      editor_.apply(job.scene, job.options);
+      editor_.poll();
+      const SurfaceEditor::Request req = editor_.request(job.scene, job.options);
       {
         std::lock_guard<std::mutex> lock(mu_);
-        status_.building = false;
+        status_.building = editor_.building();
         status_.error = editor_.error();
         status_.version = editor_.version();
-        if (editor_.has_surface()) status_.formula = editor_.surface().formula;
+        if (req != SurfaceEditor::Request::Failed) status_.formula = job.scene.formula;
+        else if (editor_.has_surface()) status_.formula = editor_.surface().formula;
       }
+      wake_();
       std::optional<RenderOutput> out;
-      if (editor_.has_surface()) {
+      larger_preview_ = false;
+      if (editor_.building()) {
+        // The builder holds the device: the newest surface on the CPU.
+        const bool own = req != SurfaceEditor::Request::Failed;
+        if (own || editor_.has_surface()) {
+          out.emplace();
+          if (preview(job, own ? job.scene : editor_.surface(), preview_level_, *out)) ++preview_level_;
+          else out.reset();
+        }
+      } else if (editor_.has_surface()) {
         RenderResult r = editor_.render(job.scene);
         ctx_.check_validation();
         out.emplace();
@@ -146,9 +230,12 @@ void RenderWorker::run() {
         out->frame = std::move(r.frame);
         out->stats = std::move(r.stats);
         out->surface_version = editor_.version();
+        out->formula = editor_.surface().formula;
+        last_job_.reset();  // done: nothing to refine until the next job
       }
       std::lock_guard<std::mutex> lock(mu_);
       if (out) done_ = std::move(out);
+      more_preview_ = editor_.building() && out && out->cpu_preview && larger_preview_;
       rendering_ = false;
     } catch (...) {
       std::lock_guard<std::mutex> lock(mu_);

@@ -7,7 +7,15 @@
 // The worker renders on its own Vulkan context (a second logical device on
 // the window's physical device): lavapipe has one queue, and on a shared queue
 // the window's small blit would wait behind a whole render.
+//
+// A new surface compiles in the background (SurfaceEditor::request). Until
+// it is ready the worker renders the job's view of the new surface on the
+// CPU (cpu/preview.h), at a size predicted to fit kFirstPreviewMs, then at
+// twice the side, and so on up to the job's size, each stopped by a newer
+// job or the build's arrival; then the compiled renderer renders the newest
+// job at full quality. The previous surface is not shown for the new one.
 #pragma once
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <exception>
@@ -17,6 +25,7 @@
 #include <thread>
 #include <vector>
 
+#include "cpu/preview.h"
 #include "viewer/heat_map.h"
 #include "viewer/surface_editor.h"
 
@@ -46,8 +55,22 @@ struct RenderOutput {
   // the other methods, which record no per-pixel work.
   std::optional<HeatImage> heat;
   RenderStats stats;
-  uint64_t surface_version = 0;  // SurfaceEditor::version() of the surface rendered
+  uint64_t surface_version = 0;  // SurfaceEditor::version() of the current (compiled) surface
+  // A CPU preview of `formula` while its pipelines compile (smaller than
+  // the job's size; the presenter scales it up). Stats hold only wall_ms.
+  bool cpu_preview = false;
+  std::string formula;  // the formula shown
 };
+
+// Wanted time of the first CPU preview after an edit: the 150 ms
+// from edit to screen, less the parse and the present.
+constexpr double kFirstPreviewMs = 100.0;
+
+// The size of CPU preview number `level` (0: the first) for a job of w x h
+// and a tape of `ops` instructions: the first at the pixel count the cost
+// model predicts for kFirstPreviewMs, each next one twice the side, none
+// above w x h; the job's aspect.
+void cpu_preview_size(size_t ops, int w, int h, int level, int& pw, int& ph);
 
 // The surface state as the panel shows it.
 struct SurfaceStatus {
@@ -63,7 +86,8 @@ class RenderWorker {
   // status changed; glfwPostEmptyEvent is the window's.
   // `nice`: how much lower than its creator's the render thread's CPU
   // priority is (the viewer passes kRenderNice).
-  RenderWorker(const vk::Context& ctx, std::function<void()> wake, int nice = 0);
+  // `factory` builds the renderers (tests pass a slow one); empty: real ones on ctx.
+  RenderWorker(const vk::Context& ctx, std::function<void()> wake, int nice = 0, SurfaceEditor::Factory factory = {});
   ~RenderWorker();  // finishes the render in progress, then joins
   RenderWorker(const RenderWorker&) = delete;
   RenderWorker& operator=(const RenderWorker&) = delete;
@@ -72,7 +96,7 @@ class RenderWorker {
   // The newest finished output not taken yet.
   std::optional<RenderOutput> take();
   SurfaceStatus status() const;
-  // True while a job is pending or rendering.
+  // True while a job is pending or rendering, or a build or a larger CPU preview is to come.
   bool busy() const;
   // Rethrows an error that stopped the worker (a Vulkan error, a validation
   // message); the UI thread calls it every frame.
@@ -80,6 +104,10 @@ class RenderWorker {
 
  private:
   void run();
+  // The CPU preview of `job`'s surface (`surface`: the job's, or the current
+  // one when the job's failed) at preview `level`; false if stopped or the
+  // surface does not parse. Sets more_preview_ when a larger one follows.
+  bool preview(const RenderJob& job, const Scene& surface, int level, RenderOutput& out);
   const vk::Context& ctx_;
   std::function<void()> wake_;
   int nice_ = 0;
@@ -87,6 +115,14 @@ class RenderWorker {
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::optional<RenderJob> pending_;
+  std::optional<RenderJob> last_job_;  // worker thread: re-rendered when a build lands
+  bool built_ = false, more_preview_ = false;  // wake the worker without a new job
+  int preview_level_ = 0;                      // worker thread: the next CPU preview's
+  bool larger_preview_ = false;                // worker thread: the last preview was below the job's size
+  std::atomic<bool> cancel_{false};            // stops a CPU preview: a new job or a finished build
+  std::string preview_key_;                    // worker thread: the surface of preview_expr_
+  Expr preview_expr_;
+  PreviewTape preview_tape_;
   std::optional<RenderOutput> done_;
   SurfaceStatus status_;
   bool rendering_ = false, stop_ = false;

@@ -2,6 +2,7 @@
 #include "viewer/surface_editor.h"
 
 #include <cstdio>
+#include <iterator>
 #include <vector>
 
 namespace beamcast::viewer {
@@ -10,6 +11,8 @@ SurfaceEditor::SurfaceEditor(const vk::Context& ctx)
     : factory_([&ctx](const Scene& s, const RenderOptions& o) { return std::make_unique<Renderer>(ctx, s, o); }) {}
 
 SurfaceEditor::SurfaceEditor(Factory factory) : factory_(std::move(factory)) {}
+
+SurfaceEditor::~SurfaceEditor() { wait_build(); }
 
 namespace {
 // %.17g round-trips a double: two keys are equal exactly when the values are.
@@ -73,8 +76,51 @@ void SurfaceEditor::set_knobs(const RenderOptions& opts) {
   ++knob_changes_;
 }
 
+bool SurfaceEditor::make_current(std::list<Entry>::iterator it, const Scene& want, const RenderOptions& opts) {
+  cache_.splice(cache_.begin(), cache_, it);
+  const bool changed = current_ != &cache_.front();
+  current_ = &cache_.front();
+  if (changed) ++version_;
+  if (!set_params(want)) return false;
+  set_knobs(opts);
+  error_.reset();
+  failed_key_.clear();
+  return true;
+}
+
+void SurfaceEditor::insert(Entry e) {
+  cache_.push_front(std::move(e));
+  // The oldest go, never the current one (a background build may finish
+  // while an older surface is current).
+  while (cache_.size() > kCacheSize) {
+    auto last = std::prev(cache_.end());
+    cache_.erase(&*last == current_ ? std::prev(last) : last);
+  }
+}
+
+namespace {
+// The error of the exception being handled, if it is the user's (a formula,
+// scene or shader-compile error); rethrows any other.
+SurfaceError user_error() {
+  try {
+    throw;
+  } catch (const ParseError& e) {
+    return SurfaceError{ErrorKind::Parse, e.column(), e.reason(), e.what()};
+  } catch (const Error& e) {
+    if (e.kind() != ErrorKind::Compile && e.kind() != ErrorKind::Scene && e.kind() != ErrorKind::Usage) throw;
+    return SurfaceError{e.kind(), 0, e.what(), e.what()};
+  }
+}
+}  // namespace
+
+void SurfaceEditor::record_failure(const std::string& k) {
+  error_ = user_error();
+  failed_key_ = k;
+}
+
 bool SurfaceEditor::apply(const Scene& want, const RenderOptions& opts) {
   std::string k = key(want, opts);
+  latest_key_ = k;
   if (current_ && current_->key == k) {
     if (!set_params(want)) return false;
     set_knobs(opts);
@@ -83,16 +129,7 @@ bool SurfaceEditor::apply(const Scene& want, const RenderOptions& opts) {
   }
   if (k == failed_key_) return false;  // unchanged since it failed: keep showing that error
   for (auto it = cache_.begin(); it != cache_.end(); ++it)
-    if (it->key == k) {
-      cache_.splice(cache_.begin(), cache_, it);
-      current_ = &cache_.front();
-      if (!set_params(want)) return false;
-      set_knobs(opts);
-      error_.reset();
-      failed_key_.clear();
-      ++version_;
-      return true;
-    }
+    if (it->key == k) return make_current(it, want, opts);
   try {
     Entry e;
     e.key = k;
@@ -101,21 +138,104 @@ bool SurfaceEditor::apply(const Scene& want, const RenderOptions& opts) {
     e.surface.bounds = want.bounds;
     e.options = opts;
     e.renderer = factory_(want, opts);
-    cache_.push_front(std::move(e));
+    insert(std::move(e));
     current_ = &cache_.front();
-    while (cache_.size() > kCacheSize) cache_.pop_back();  // never the current one: it is at the front
     error_.reset();
     failed_key_.clear();
     ++version_;
     return true;
-  } catch (const ParseError& e) {
-    error_ = SurfaceError{ErrorKind::Parse, e.column(), e.reason(), e.what()};
-  } catch (const Error& e) {
-    if (e.kind() != ErrorKind::Compile && e.kind() != ErrorKind::Scene && e.kind() != ErrorKind::Usage) throw;
-    error_ = SurfaceError{e.kind(), 0, e.what(), e.what()};
+  } catch (...) {
+    record_failure(k);
   }
-  failed_key_ = k;
   return false;
+}
+
+SurfaceEditor::Request SurfaceEditor::request(const Scene& want, const RenderOptions& opts) {
+  const std::string k = key(want, opts);
+  latest_key_ = k;
+  if (current_ && current_->key == k) {
+    waiting_.reset();  // superseded by a surface already there
+    if (!set_params(want)) return Request::Failed;
+    set_knobs(opts);
+    error_.reset();
+    return Request::Current;
+  }
+  for (auto it = cache_.begin(); it != cache_.end(); ++it)
+    if (it->key == k) {
+      waiting_.reset();
+      return make_current(it, want, opts) ? Request::Current : Request::Failed;
+    }
+  if (k == failed_key_) return Request::Failed;
+  // A formula error shows at once, not after a build has started.
+  try {
+    parse(want.formula, want.params);
+  } catch (...) {
+    record_failure(k);
+    return Request::Failed;
+  }
+  Build b{k, want, opts};
+  if (in_flight_ && in_flight_->key == k) waiting_.reset();
+  else if (in_flight_) waiting_ = std::move(b);
+  else start(std::move(b));
+  return Request::Building;
+}
+
+void SurfaceEditor::start(Build b) {
+  in_flight_ = std::move(b);
+  built_ = false;
+  result_.reset();
+  build_error_ = nullptr;
+  ++builds_started_;
+  builder_ = std::thread([this, surface = in_flight_->surface, options = in_flight_->options] {
+    try {
+      result_ = factory_(surface, options);
+    } catch (...) {
+      build_error_ = std::current_exception();
+    }
+    built_ = true;
+    if (on_built_) on_built_();
+  });
+}
+
+bool SurfaceEditor::poll() {
+  if (!in_flight_ || !built_) return false;
+  wait_build();
+  Build b = std::move(*in_flight_);
+  in_flight_.reset();
+  bool changed = false;
+  if (build_error_) {
+    std::exception_ptr err = build_error_;
+    build_error_ = nullptr;
+    try {
+      std::rethrow_exception(err);
+    } catch (...) {
+      // A superseded build's error is no longer news; an engine error still is.
+      if (b.key == latest_key_) record_failure(b.key);
+      else user_error();
+    }
+  } else {
+    Entry e;
+    e.key = b.key;
+    e.surface.formula = b.surface.formula;
+    e.surface.params = b.surface.params;
+    e.surface.bounds = b.surface.bounds;
+    e.options = b.options;
+    e.renderer = std::move(result_);
+    insert(std::move(e));
+    if (b.key == latest_key_) {
+      current_ = &cache_.front();
+      ++version_;
+      error_.reset();
+      failed_key_.clear();
+      changed = true;
+    }
+  }
+  if (waiting_) {
+    Build next = std::move(*waiting_);
+    waiting_.reset();
+    start(std::move(next));
+  }
+  return changed;
 }
 
 bool SurfaceEditor::set_params(const Scene& want) {

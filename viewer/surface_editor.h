@@ -15,13 +15,25 @@
 // reaches the current renderer through Renderer::set_options, with no
 // rebuild, and a request that changes only parameter values reaches it
 // through Renderer::set_params: the next frame shows them, nothing is built.
+//
+// Background builds (request/poll, the render worker's path): a new surface's
+// Renderer is built on a thread of its own, so the worker can show a CPU
+// preview of it meanwhile (cpu/preview.h). A build cannot be stopped midway,
+// so at most one runs and one waits (the newest request: a newer one
+// replaces it); a finished build goes into the cache, and becomes current if
+// it is still the newest request. While one runs, the builder uses the
+// Vulkan context's queue (a Renderer renders a warm-up frame when built), so
+// the caller must not render with the context until building() is false.
 #pragma once
+#include <atomic>
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <list>
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 
 #include "render/renderer.h"
 #include "util/error.h"
@@ -43,6 +55,9 @@ class SurfaceEditor {
   using Factory = std::function<std::unique_ptr<Renderer>(const Scene& surface, const RenderOptions&)>;
   explicit SurfaceEditor(const vk::Context& ctx);
   explicit SurfaceEditor(Factory factory);
+  ~SurfaceEditor();  // waits for a build in progress
+  SurfaceEditor(const SurfaceEditor&) = delete;
+  SurfaceEditor& operator=(const SurfaceEditor&) = delete;
 
   // Makes `want`'s surface (formula, params, bounds) with `opts` current.
   // Returns true when it is current afterwards (already, or newly built).
@@ -51,6 +66,29 @@ class SurfaceEditor {
   // until something in it changes. Vulkan and internal errors propagate:
   // they are not the user's formula's fault.
   bool apply(const Scene& want, const RenderOptions& opts);
+
+  // The same without waiting for a compile: Current when `want` is current
+  // now (as apply would make it: cached, or only params or knobs changed),
+  // Failed on a formula error (error() says why; parsed here, at once) or an
+  // unchanged request that failed, else Building: its build runs or waits
+  // (see the top of this file). Errors of the build itself show in poll().
+  enum class Request { Current, Building, Failed };
+  Request request(const Scene& want, const RenderOptions& opts);
+  // Takes a finished build into the cache (current if it is the newest
+  // request; its error in error() if it failed) and starts the waiting one.
+  // Returns true if the current surface changed. Vulkan and internal errors
+  // of the build propagate, as from apply.
+  bool poll();
+  // A build runs or waits: do not render (see the top of this file).
+  bool building() const { return in_flight_.has_value(); }
+  // Called on the builder thread when a build ends (the worker wakes to poll).
+  void set_on_built(std::function<void()> f) { on_built_ = std::move(f); }
+  // Waits for the running build to end (not taken in: poll does that).
+  void wait_build() {
+    if (builder_.joinable()) builder_.join();
+  }
+  // How many builds have started (tests: a superseded request never does).
+  uint64_t builds_started() const { return builds_started_; }
 
   bool has_surface() const { return current_ != nullptr; }
   // The current renderer (has_surface() must be true).
@@ -94,6 +132,25 @@ class SurfaceEditor {
   std::string failed_key_;     // the last request that failed
   std::optional<SurfaceError> error_;
   uint64_t version_ = 0, knob_changes_ = 0, param_changes_ = 0;
+  struct Build {
+    std::string key;
+    Scene surface;
+    RenderOptions options;
+  };
+  std::optional<Build> in_flight_, waiting_;
+  std::string latest_key_;  // the newest request's key
+  std::thread builder_;
+  std::atomic<bool> built_{false};
+  std::unique_ptr<Renderer> result_;  // written by the builder, read after its join
+  std::exception_ptr build_error_;
+  std::function<void()> on_built_;
+  uint64_t builds_started_ = 0;
+  void start(Build b);
+  // Makes a cached key current (params and knobs from the request); false
+  // (error() says why) if a parameter value is refused.
+  bool make_current(std::list<Entry>::iterator it, const Scene& want, const RenderOptions& opts);
+  void insert(Entry e);  // at the front of the cache, evicting the oldest but the current
+  void record_failure(const std::string& key);  // the current exception, if it is the user's
   void set_knobs(const RenderOptions& opts);  // on the current renderer
   // want's parameter values on the current renderer; false (error() says
   // why) where a value takes an op outside its domain.

@@ -400,13 +400,15 @@ void Viewer::handle_input() {
 void Viewer::take_output() {
   std::optional<RenderOutput> out = worker_->take();
   if (!out) return;
-  if (out->stage == Stage::Preview) {
+  if (out->stage == Stage::Preview && !out->cpu_preview) {  // (a CPU preview's time says nothing of the device's)
     int fw = 0, fh = 0;
     window_->framebuffer_size(fw, fh);
     preview_.observe(out->stats.wall_ms, static_cast<double>(out->frame.width) * out->frame.height, fw, fh);
   }
-  shown_ = std::make_pair(out->generation, out->stage);
-  if (bench_) bench_record(*out);
+  // A CPU preview is not the stage it stands in for: the worker renders
+  // that itself once the surface is compiled.
+  shown_ = std::make_pair(out->generation, out->cpu_preview ? Stage::Preview : out->stage);
+  if (bench_ && !out->cpu_preview) bench_record(*out);  // the device's frames only
   last_ = std::move(out);
   show_output();
 }

@@ -186,7 +186,7 @@ TEST(HeatMap, KnobsAndWorkMapReachTheRendererWithoutARebuild) {
 
 TEST(HeatMap, RenderWorkerReturnsAHeatImageForTheBeamMethodOnly) {
   RenderWorker worker(test::device(), [] {});
-  auto wait_output = [&] { return test::wait_output(worker); };
+  auto wait_output = [&] { return test::wait_full_output(worker); };
   RenderJob job;
   job.generation = 1;
   job.scene = small_torus();

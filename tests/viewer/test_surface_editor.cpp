@@ -152,7 +152,7 @@ TEST(SurfaceEditor, EveryKnobIsInTheKnobsKey) {
 // and keeps rendering the last good surface.
 TEST(RenderWorker, MalformedFormulaIsReportedAndTheGoodSurfaceRendered) {
   RenderWorker worker(test::device(), [] {});
-  auto wait_output = [&] { return test::wait_output(worker); };
+  auto wait_output = [&] { return test::wait_full_output(worker); };
   RenderJob job;
   job.generation = 1;
   job.scene = small_scene("x^2 + y^2 + z^2 - 1");

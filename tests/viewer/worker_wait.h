@@ -20,4 +20,13 @@ inline std::optional<viewer::RenderOutput> wait_output(viewer::RenderWorker& wor
   return std::nullopt;
 }
 
+// The next output rendered by a compiled renderer, skipping CPU previews
+// (shown while a new surface compiles).
+inline std::optional<viewer::RenderOutput> wait_full_output(viewer::RenderWorker& worker) {
+  for (;;) {
+    std::optional<viewer::RenderOutput> out = wait_output(worker);
+    if (!out || !out->cpu_preview) return out;
+  }
+}
+
 }  // namespace beamcast::test
