@@ -93,6 +93,7 @@ int cmd_bench(int argc, char** argv) {
       if (v == "quick" || v == "gallery" || v == "full" || v == "stress" || v == "tiny")
         return cmd_bench_accuracy(argc, argv);
       if (v == "models") return cmd_bench_models(argc, argv);
+      if (v == "edit") return cmd_bench_edit(argc, argv);
     }
   Args a(argc, argv, 2, {"--suite", "--scenes", "--frames", "--width", "--out", "--device"}, {});
   std::string suite = a.get("--suite").value_or("methods");
@@ -112,7 +113,7 @@ int cmd_bench(int argc, char** argv) {
       configs.push_back(c);
     }
   } else {
-    throw Error(ErrorKind::Usage, "--suite: unknown suite '" + suite + "' (known: methods, tiles, quick, gallery, full, stress, tiny, models)");
+    throw Error(ErrorKind::Usage, "--suite: unknown suite '" + suite + "' (known: methods, tiles, quick, gallery, full, stress, tiny, models, edit)");
   }
   const std::string out = a.get("--out").value_or("bench/results");
   for (const char* ext : {".json", ".csv"}) check_output_path(out + "/" + suite + ext);  // before the work

@@ -24,5 +24,6 @@ int cmd_eval(int argc, char** argv);
 int cmd_devices(int argc, char** argv);
 int cmd_bench_eval(int argc, char** argv);
 int cmd_bench(int argc, char** argv);
-int cmd_bench_accuracy(int argc, char** argv);  // app/bench_accuracy.cpp: --suite quick|gallery|full|stress|tiny
+int cmd_bench_accuracy(int argc, char** argv);
+int cmd_bench_edit(int argc, char** argv);  // app/bench_edit.cpp: --suite edit  // app/bench_accuracy.cpp: --suite quick|gallery|full|stress|tiny
 }  // namespace beamcast::app

@@ -223,5 +223,20 @@ TEST(Preview, CancelStopsIt) {
   EXPECT_TRUE(render_preview(e, make_preview_tape(e), s, f, o));
 }
 
+TEST(PreviewSize, FirstFitsTheBudgetThenDoublesUpToTheView) {
+  int w = 0, h = 0;
+  preview_size(0.01, 100.0, 640, 480, 0, w, h);  // 0.01 ms a pixel: 10^4 pixels in 100 ms
+  EXPECT_NEAR(static_cast<double>(w) * h, 1e4, 400.0);
+  EXPECT_NEAR(static_cast<double>(w) / h, 640.0 / 480.0, 0.05);
+  int w1 = 0, h1 = 0;
+  preview_size(0.01, 100.0, 640, 480, 1, w1, h1);
+  EXPECT_NEAR(w1, 2 * w, 1);
+  preview_size(0.01, 100.0, 640, 480, 10, w, h);
+  EXPECT_EQ(w, 640);
+  EXPECT_EQ(h, 480);
+  preview_size(100.0, 100.0, 640, 480, 0, w, h);  // never below 64 pixels
+  EXPECT_GE(w * h, 56);
+}
+
 }  // namespace
 }  // namespace beamcast

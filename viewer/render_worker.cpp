@@ -63,19 +63,6 @@ std::vector<uint8_t> to_rgba8(const Frame& f) {
   return out;
 }
 
-void cpu_preview_size(size_t ops, int w, int h, int level, int& pw, int& ph) {
-  // The cost model (docs/architecture.md, "The viewer"): about a
-  // microsecond per pixel and tape instruction on one core (some twenty
-  // enclosures a pixel); pruning makes CSG models cheaper than that.
-  constexpr double kMsPerPixelOp = 1e-3;
-  const double pixels = kFirstPreviewMs / (kMsPerPixelOp * static_cast<double>(std::max<size_t>(ops, 1)));
-  const double full = static_cast<double>(w) * h;
-  double scale = std::sqrt(std::min(1.0, std::max(pixels, 64.0) / full)) * std::ldexp(1.0, level);
-  scale = std::min(scale, 1.0);
-  pw = std::clamp(static_cast<int>(std::lround(w * scale)), 1, w);
-  ph = std::clamp(static_cast<int>(std::lround(h * scale)), 1, h);
-}
-
 RenderWorker::RenderWorker(const vk::Context& ctx, std::function<void()> wake, int nice, SurfaceEditor::Factory factory)
     : ctx_(ctx),
       wake_(std::move(wake)),
@@ -142,8 +129,8 @@ bool RenderWorker::preview(const RenderJob& job, const Scene& surface, int level
   view.formula = surface.formula;
   view.params = surface.params;
   view.bounds = surface.bounds;
-  cpu_preview_size(preview_tape_.size(), job.scene.image.width, job.scene.image.height, level, view.image.width,
-                   view.image.height);
+  preview_size(preview_ms_per_pixel(preview_tape_), kFirstPreviewMs, job.scene.image.width, job.scene.image.height, level,
+               view.image.width, view.image.height);
   PreviewOptions po;
   po.cancel = &cancel_;
   const auto t0 = std::chrono::steady_clock::now();

@@ -66,11 +66,6 @@ struct RenderOutput {
 // from edit to screen, less the parse and the present.
 constexpr double kFirstPreviewMs = 100.0;
 
-// The size of CPU preview number `level` (0: the first) for a job of w x h
-// and a tape of `ops` instructions: the first at the pixel count the cost
-// model predicts for kFirstPreviewMs, each next one twice the side, none
-// above w x h; the job's aspect.
-void cpu_preview_size(size_t ops, int w, int h, int level, int& pw, int& ph);
 
 // The surface state as the panel shows it.
 struct SurfaceStatus {

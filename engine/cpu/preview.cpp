@@ -188,6 +188,27 @@ struct Ctx {
 
 }  // namespace
 
+double preview_ms_per_pixel(const PreviewTape& tape) {
+  // Fitted to `beamcast bench --suite edit` (docs/architecture.md, "The viewer").
+  constexpr double kMsPerPixelOp = 1e-3;
+  double ops = 0.0;
+  for (const PreviewTape::Ins& in : tape.ins) {
+    switch (in.op) {
+      case Op::Sin: case Op::Cos: case Op::Tan: case Op::Atan: case Op::Pow: ops += 16.0; break;
+      case Op::Exp: case Op::Log: case Op::Div: ops += 3.0; break;
+      default: ops += 1.0; break;
+    }
+  }
+  return kMsPerPixelOp * std::max(ops, 1.0);
+}
+
+void preview_size(double ms_per_pixel, double budget_ms, int w, int h, int level, int& pw, int& ph) {
+  const double pixels = budget_ms / std::max(ms_per_pixel, 1e-9), full = static_cast<double>(w) * h;
+  const double scale = std::min(1.0, std::sqrt(std::min(1.0, std::max(pixels, 64.0) / full)) * std::ldexp(1.0, level));
+  pw = std::clamp(static_cast<int>(std::lround(w * scale)), 1, w);
+  ph = std::clamp(static_cast<int>(std::lround(h * scale)), 1, h);
+}
+
 bool render_preview(const Expr& e, const PreviewTape& tape, const Scene& scene, Frame& f, const PreviewOptions& opts,
                     PreviewStats* stats) {
   const int W = scene.image.width, H = scene.image.height;

@@ -42,6 +42,17 @@ struct PreviewStats {
   long covered = 0;         // pixels covered
 };
 
+// The cost model of render_preview on one core, for choosing a size: the
+// predicted milliseconds per pixel of `tape` (about twenty enclosures a
+// pixel, each instruction weighted by its rule's cost: a library function
+// several times an addition). Pruning makes CSG models cheaper than this.
+double preview_ms_per_pixel(const PreviewTape& tape);
+
+// The size of preview number `level` (0: the first) of a w x h view: the
+// first at the pixel count predicted to take `budget_ms` (at least 64),
+// each next one twice the side, none above w x h; w x h's aspect.
+void preview_size(double ms_per_pixel, double budget_ms, int w, int h, int level, int& pw, int& ph);
+
 // Renders `scene`'s view at scene.image's size (beams_per_pixel ignored)
 // with e's surface: A (0, or 1 or 0.5 where covered), Z (view distance, +inf where A = 0), N and
 // the shaded, composited colour. `tape` is make_preview_tape(e) (built once

@@ -1,7 +1,10 @@
 // PreviewTape: see preview_tape.h.
 #include "cpu/preview_tape.h"
 
+#include <xmmintrin.h>
+
 #include <cmath>
+#include <limits>
 
 namespace beamcast {
 
@@ -35,12 +38,61 @@ inline double up_mul(double a, double b) {
 }
 inline double down_mul(double a, double b) { return -up_mul(-a, b); }
 
+// The products are never NaN (0 * inf is 0), so a comparison picks what
+// fmin and fmax would (up to the sign of a zero end, which no op tells apart).
+inline double min2(double a, double b) { return b < a ? b : a; }
+inline double max2(double a, double b) { return b > a ? b : a; }
 inline Interval mul(Interval a, Interval b) {
-  const double lo = std::fmin(std::fmin(down_mul(a.lo, b.lo), down_mul(a.lo, b.hi)),
-                              std::fmin(down_mul(a.hi, b.lo), down_mul(a.hi, b.hi)));
-  const double hi = std::fmax(std::fmax(up_mul(a.lo, b.lo), up_mul(a.lo, b.hi)),
-                              std::fmax(up_mul(a.hi, b.lo), up_mul(a.hi, b.hi)));
+  const double lo = min2(min2(down_mul(a.lo, b.lo), down_mul(a.lo, b.hi)), min2(down_mul(a.hi, b.lo), down_mul(a.hi, b.hi)));
+  const double hi = max2(max2(up_mul(a.lo, b.lo), up_mul(a.lo, b.hi)), max2(up_mul(a.hi, b.lo), up_mul(a.hi, b.hi)));
   return {lo, hi};
+}
+
+// The SSE rounding mode alone (MXCSR bits 13-14), which is all double
+// arithmetic on x86-64 reads: far cheaper than fesetround, which also sets
+// the x87 unit. A tape with an op whose library rule calls fesetround
+// (Tape::needs_fenv) uses iv::RoundUpward instead, so the x87 mode is left
+// as it was found either way.
+constexpr unsigned kRoundingBits = 0x6000u, kRoundUp = 0x4000u;
+struct SseRoundUpward {
+  unsigned saved;
+  SseRoundUpward() : saved(_mm_getcsr()) {
+    _mm_setcsr((saved & ~kRoundingBits) | kRoundUp);
+    asm volatile("" ::: "memory");
+  }
+  ~SseRoundUpward() {
+    asm volatile("" ::: "memory");
+    _mm_setcsr(saved);
+  }
+};
+// exp and log in round-to-nearest, where glibc documents their accuracy,
+// widened by 2 ulps: interval.cpp's exp_iv and log_iv, with the mode
+// switched through MXCSR.
+template <class F>
+inline double nearest(F f, double x) {
+  const unsigned up = _mm_getcsr();
+  _mm_setcsr(up & ~kRoundingBits);
+  asm volatile("" : "+x"(x));
+  double r = f(x);
+  asm volatile("" : "+x"(r));
+  _mm_setcsr(up);
+  return r;
+}
+constexpr double kInf = std::numeric_limits<double>::infinity();
+inline double down2(double v) { return std::nextafter(std::nextafter(v, -kInf), -kInf); }
+inline double up2(double v) { return std::nextafter(std::nextafter(v, kInf), kInf); }
+inline Interval exp_iv(Interval a) {
+  auto e = [](double v) { return std::exp(v); };
+  return {std::fmax(0.0, down2(nearest(e, a.lo))), up2(nearest(e, a.hi))};
+}
+inline Interval log_iv(Interval a) {
+  if (a.hi <= 0.0) return Interval::empty();
+  auto l = [](double v) { return std::log(v); };
+  return {a.lo <= 0.0 ? -kInf : down2(nearest(l, a.lo)), up2(nearest(l, a.hi))};
+}
+
+bool needs_fenv(Op op) {
+  return op == Op::Sin || op == Op::Cos || op == Op::Tan || op == Op::Atan || op == Op::Pow;
 }
 inline Interval square(Interval a) {
   double m = std::fmin(std::fabs(a.lo), std::fabs(a.hi));
@@ -80,9 +132,15 @@ PreviewTape make_preview_tape(const Expr& e) {
     }
     slot[i] = static_cast<int>(t.ins.size());
     t.ins.push_back(in);
+    t.needs_fenv |= needs_fenv(in.op);
   }
   return t;
 }
+
+namespace {
+Interval run(const PreviewTape& t, Interval x, Interval y, Interval z, std::vector<Interval>& v,
+             std::vector<Choice>* choices);
+}  // namespace
 
 Interval eval_tape(const PreviewTape& t, Interval x, Interval y, Interval z, std::vector<Interval>& v,
                    std::vector<Choice>* choices) {
@@ -90,7 +148,18 @@ Interval eval_tape(const PreviewTape& t, Interval x, Interval y, Interval z, std
   if (n == 0) return Interval::empty();
   v.resize(n);
   if (choices) choices->assign(n, Choice::Both);
-  iv::RoundUpward up;
+  if (t.needs_fenv) {
+    iv::RoundUpward up;
+    return run(t, x, y, z, v, choices);
+  }
+  SseRoundUpward up;
+  return run(t, x, y, z, v, choices);
+}
+
+namespace {
+Interval run(const PreviewTape& t, Interval x, Interval y, Interval z, std::vector<Interval>& v,
+             std::vector<Choice>* choices) {
+  const size_t n = t.ins.size();
   for (size_t i = 0; i < n; ++i) {
     const PreviewTape::Ins& in = t.ins[i];
     Interval r;
@@ -106,6 +175,8 @@ Interval eval_tape(const PreviewTape& t, Interval x, Interval y, Interval z, std
         break;
       case Op::Sub: r = {-up_sub(v[in.b].hi, v[in.a].lo), up_sub(v[in.a].hi, v[in.b].lo)}; break;
       case Op::Mul: r = mul(v[in.a], v[in.b]); break;
+      case Op::Exp: r = exp_iv(v[in.a]); break;
+      case Op::Log: r = log_iv(v[in.a]); break;
       case Op::PowI:
         if (in.n != 2) r = iv::apply_upward(in.op, v[in.a], Interval{}, in.n);
         else r = square(v[in.a]);
@@ -137,6 +208,8 @@ Interval eval_tape(const PreviewTape& t, Interval x, Interval y, Interval z, std
   return v[n - 1];
 }
 
+}  // namespace
+
 PreviewTape prune_tape(const PreviewTape& t, const std::vector<Choice>& choices) {
   const int n = static_cast<int>(t.ins.size());
   PreviewTape out;
@@ -165,6 +238,7 @@ PreviewTape prune_tape(const PreviewTape& t, const std::vector<Choice>& choices)
     if (in.b >= 0) in.b = slot[alias[in.b]];
     slot[i] = static_cast<int>(out.ins.size());
     out.ins.push_back(in);
+    out.needs_fenv |= needs_fenv(in.op);
   }
   // The root must stay last: it is alias[n - 1], the last live instruction.
   return out;

@@ -28,6 +28,7 @@ struct PreviewTape {
     double lo = 0.0, hi = 0.0;  // Const (and folded Param): the value
   };
   std::vector<Ins> ins;  // the last one is F
+  bool needs_fenv = false;  // an op whose interval rule switches the rounding mode through fenv (sin, cos, ...)
   bool empty() const { return ins.empty(); }
   size_t size() const { return ins.size(); }
 };

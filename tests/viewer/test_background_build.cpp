@@ -155,20 +155,5 @@ TEST(BackgroundBuild, AFormulaErrorIsReportedAtOnceWithoutABuild) {
   EXPECT_EQ(gate.started(), 1u);
 }
 
-TEST(CpuPreviewSize, FirstFitsTheBudgetThenDoublesUpToTheJob) {
-  int w = 0, h = 0;
-  cpu_preview_size(10, 640, 480, 0, w, h);  // a small formula: the cost model allows 10^4 pixels
-  EXPECT_NEAR(static_cast<double>(w) * h, 1e4, 400.0);
-  EXPECT_NEAR(static_cast<double>(w) / h, 640.0 / 480.0, 0.05);
-  int w1 = 0, h1 = 0;
-  cpu_preview_size(10, 640, 480, 1, w1, h1);
-  EXPECT_NEAR(w1, 2 * w, 1);
-  cpu_preview_size(10, 640, 480, 10, w, h);
-  EXPECT_EQ(w, 640);
-  EXPECT_EQ(h, 480);
-  cpu_preview_size(100000, 640, 480, 0, w, h);  // never below 64 pixels
-  EXPECT_GE(w * h, 56);
-}
-
 }  // namespace
 }  // namespace beamcast::viewer
