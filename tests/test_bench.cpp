@@ -135,5 +135,21 @@ void BenchTiny::point_sampling_misses_the_wire_and_the_beam_caster_nothing() {
   EXPECT_GT(missed.at("wire/sample"), ref_hits.at("wire") / 2);
 }
 
+// `bench --suite edit` refuses a size that is not an image side before any
+// work (exit 2, naming the flag).
+TEST(BenchEdit, BadSizeIsAUsageError) {
+  std::string tmpl = (fs::temp_directory_path() / "beamcast-bench-edit-XXXXXX").string();
+  ASSERT_NE(mkdtemp(tmpl.data()), nullptr) << std::strerror(errno);
+  const fs::path dir = tmpl;
+  for (const char* bad : {"0", "abc", "32,-1"}) {
+    test::CliOutcome r = test::run_beamcast(
+        dir, {"bench", "--suite", "edit", "--no-compile", "--scenes", std::string(BC_SOURCE_DIR) + "/scenes", "--sizes", bad});
+    EXPECT_EQ(r.code, 2) << bad << ": " << r.err;
+    EXPECT_NE(r.err.find("--sizes"), std::string::npos) << r.err;
+  }
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+}
+
 }  // namespace
 }  // namespace beamcast
