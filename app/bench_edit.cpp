@@ -1,4 +1,5 @@
-// `beamcast bench --suite edit [--scenes DIR] [--sizes 32,64,...] [--no-compile]`:
+// `beamcast bench --suite edit [--scenes DIR] [--sizes 32,64,...] [--only a,b]
+// [--save-images DIR] [--no-compile]`:
 // what a formula or model edit in the viewer costs before something is on
 // screen. Per gallery scene (DIR/*.toml) and model (DIR/models/*.toml): the
 // parse, the preview tape, the CPU preview (engine/cpu/preview.h, one
@@ -6,7 +7,9 @@
 // aspect), and the compile of the renderer it stands in for (its
 // construction: the pipelines of the scene's method, from a cold cache when
 // XDG_CACHE_HOME is fresh), so the table shows the time to the first image
-// against the compile it hides.
+// against the compile it hides, and the tape's throughput alone (enclosures
+// and instructions a second). Prospero's compile takes half an hour and
+// gigabytes (CHANGELOG.md): leave it out with --only, or --no-compile.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -18,13 +21,14 @@
 #include "app/bench_common.h"
 #include "app/commands.h"
 #include "cpu/preview.h"
+#include "image/image_io.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
 
 namespace beamcast::app {
 
 int cmd_bench_edit(int argc, char** argv) {
-  Args a(argc, argv, 2, {"--suite", "--scenes", "--sizes", "--device", "--only"}, {"--no-compile"});
+  Args a(argc, argv, 2, {"--suite", "--scenes", "--sizes", "--device", "--only", "--save-images"}, {"--no-compile"});
   const std::string dir = a.get("--scenes").value_or("scenes");
   std::vector<int> sizes;
   for (const std::string& v : split(a.get("--sizes").value_or("32,64"))) {
@@ -52,7 +56,7 @@ int cmd_bench_edit(int argc, char** argv) {
               budget);
   std::printf("%-12s %6s %7s %6s %9s %7s %9s", "scene", "ops", "parse", "tape", "first", "ms", "to screen");
   for (int n : sizes) std::printf(" %7s", (std::to_string(n) + "px").c_str());
-  std::printf(" %9s %9s\n", "compile", "1st full");
+  std::printf(" %8s %8s %9s %9s\n", "Mev/s", "Mop/s", "compile", "1st full");
   auto median_ms = [](const Expr& e, const PreviewTape& tape, const Scene& v) {
     std::vector<double> ms;
     Frame f;
@@ -82,6 +86,15 @@ int cmd_bench_edit(int argc, char** argv) {
                 (std::to_string(first.image.width) + "x" + std::to_string(first.image.height)).c_str(), first_ms,
                 parse_ms + tape_ms + first_ms);
     std::fflush(stdout);
+    if (auto d = a.get("--save-images")) {  // a quarter-size preview, to look at
+      Scene v = first;
+      v.image.width = s.image.width / 4;
+      v.image.height = s.image.height / 4;
+      Frame f;
+      render_preview(e, tape, v, f);
+      std::filesystem::create_directories(*d);
+      write_color_image(f, *d + "/" + name + "-preview.png");
+    }
     for (int n : sizes) {
       Scene v = s;
       const double aspect = static_cast<double>(s.image.width) / s.image.height;
@@ -89,6 +102,23 @@ int cmd_bench_edit(int argc, char** argv) {
       v.image.height = aspect >= 1.0 ? std::max(1, static_cast<int>(n / aspect)) : n;
       std::printf(" %7.1f", median_ms(e, tape, v));
       std::fflush(stdout);
+    }
+    {  // the tape's throughput alone: enclosures a second on boxes across the scene box, one core
+      std::vector<Interval> scratch;
+      const int kEvals = 20000;
+      double sink = 0.0;
+      t0 = std::chrono::steady_clock::now();
+      for (int k = 0; k < kEvals; ++k) {
+        Interval c[3];
+        for (int ax = 0; ax < 3; ++ax) {
+          const double lo = s.bounds[2 * ax], w = s.bounds[2 * ax + 1] - lo, u = (k * (7 + 2 * ax) % 97) / 97.0;
+          c[ax] = {lo + u * w, lo + u * w + w / 64.0};
+        }
+        const Interval v = eval_tape(tape, c[0], c[1], c[2], scratch);
+        sink += v.is_empty() ? 0.0 : v.hi;
+      }
+      const double per_ms = kEvals / ms_since(t0) + 0.0 * sink;
+      std::printf(" %8.3f %8.1f", per_ms / 1e3, per_ms * tape.size() / 1e3);
     }
     if (device) {
       const RenderOptions ro = render_options(s);

@@ -136,7 +136,9 @@ TEST(PreviewTape, EqualsTheReferenceEnclosureOnTheModels) {
     EXPECT_EQ(f.differ, 0) << s.source;
     EXPECT_EQ(f.point_outside, 0) << s.source;
     EXPECT_EQ(f.pruned_outside, 0) << s.source;
-    if (s.source.find("colonnade") != std::string::npos) EXPECT_GT(f.pruned, 0) << "pruning never shortened the tape";
+    if (s.source.find("colonnade") != std::string::npos) {
+      EXPECT_GT(f.pruned, 0) << "pruning never shortened the tape";
+    }
   }
 }
 
@@ -144,21 +146,19 @@ TEST(PreviewTape, EqualsTheReferenceEnclosureOnTheModels) {
 // alone (unsound: the dropped side can still be F's value), and an addition
 // that loses the top half of its range.
 TEST(PreviewTape, ABrokenRuleIsCaught) {
-  struct Mutation {
-    int id;
+  struct Mutation {  // on for its scope
+    explicit Mutation(int id) { g_preview_tape_mutation = id; }
     ~Mutation() { g_preview_tape_mutation = 0; }
   };
   const Expr csg = parse("min(max(abs(x) - 1, abs(y) - 0.5), sqrt(x^2 + y^2 + z^2) - 0.8)");
   {
-    Mutation m{1};
-    g_preview_tape_mutation = 1;
+    Mutation m(1);
     const Failures f = check(csg, 2000, 2.0, 7);
     EXPECT_EQ(f.differ, 0);  // the enclosure itself is unchanged
     EXPECT_GT(f.pruned_outside, 0);
   }
   {
-    Mutation m{2};
-    g_preview_tape_mutation = 2;
+    Mutation m(2);
     const Failures f = check(parse("x + y - z"), 500, 2.0, 8);
     EXPECT_GT(f.differ, 0);
     EXPECT_GT(f.point_outside, 0);
@@ -204,8 +204,8 @@ TEST_P(PreviewGallery, CoversEveryPixelTheReferenceCovers) {
 }
 INSTANTIATE_TEST_SUITE_P(Scenes, PreviewGallery, ::testing::Values("torus", "kummer", "csg", "gyroid", "heart",
                                                                    "models/colonnade"),
-                         [](const auto& info) {
-                           std::string n = info.param;
+                         [](const auto& param_info) {
+                           std::string n = param_info.param;
                            for (char& c : n) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
                            return n;
                          });
