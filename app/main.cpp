@@ -30,6 +30,8 @@ static const std::string kUsage =
     "  beamcast bench --suite models [--peers DIR] [--sizes 512,1024] [--rounds N] [--frames N] [--threads N]\n"
     "                 [--time-limit S] [--skip a,b|none] [--only a,b] [--list] [--out DIR] [--results-md FILE]\n"
     "                 the models of scenes/models beside fidget and libfive, with a chart\n"
+    "  beamcast bench --suite edit [--sizes 32,64] [--only a,b] [--save-images DIR] [--no-compile]\n"
+    "                 a viewer edit: time to the first CPU preview against the compile\n"
     "  beamcast bench-eval [--boxes N] [--repeat N] [--out FILE]   interval evaluations/s\n"
     "  beamcast reference [SCENE] [-o out.exr] [--rays N] [--bpp 1|4] [--no-cache] [--width N] [--height N]\n"
     "                     [--expr F|--model M.vm] [--threads N]   the CPU reference (A, Z, N), cached; --threads 0..256 (0: all cores)\n"

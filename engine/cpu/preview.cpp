@@ -126,8 +126,16 @@ struct Ctx {
       while (!stack.empty() && evals < kDepthEvals && !found) {
         const Piece p = stack.back();
         stack.pop_back();
+        // Clipped to the scene box, as the pieces were: the tape was pruned
+        // on their hull, and the surface ends at the box.
         Interval c[3];
-        for (int a = 0; a < 3; ++a) c[a] = frustum::seg_coord(s, a, p.a, p.b);
+        bool outside = false;
+        for (int a = 0; a < 3; ++a) {
+          c[a] = frustum::seg_coord(s, a, p.a, p.b);
+          c[a] = {std::fmax(c[a].lo, scene.bounds[2 * a]), std::fmin(c[a].hi, scene.bounds[2 * a + 1])};
+          outside |= !(c[a].lo <= c[a].hi);
+        }
+        if (outside) continue;
         ++evals;
         const Interval v = eval(t, c);
         if (v.is_empty() || !v.contains(0.0)) continue;
