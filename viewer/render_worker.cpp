@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 namespace beamcast::viewer {
 
@@ -114,13 +115,21 @@ void RenderWorker::rethrow() const {
 
 bool RenderWorker::preview(const RenderJob& job, const Scene& surface, int level, RenderOutput& out) {
   std::string k = surface.formula + "|params";
-  for (const auto& [name, value] : surface.params) k += "|" + name + "=" + std::to_string(value);
+  for (const auto& [name, value] : surface.params) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "|%.17g", value);  // round-trips: equal exactly when the values are
+    k += "|" + name + buf;
+  }
   if (k != preview_key_) {
-    try {
-      preview_expr_ = parse(surface.formula, surface.params);
-    } catch (const Error&) {  // (the editor reports it)
-      preview_key_.clear();
-      return false;
+    if (const Expr* e = editor_.parsed(surface)) {
+      preview_expr_ = *e;
+    } else {
+      try {
+        preview_expr_ = parse(surface.formula, surface.params);
+      } catch (const Error&) {  // (the editor reports it)
+        preview_key_.clear();
+        return false;
+      }
     }
     preview_tape_ = make_preview_tape(preview_expr_);
     preview_key_ = k;

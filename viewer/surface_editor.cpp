@@ -27,6 +27,7 @@ void append_num(std::string& k, double v) {
 // choose the code; which they are depends on the formula and the names
 // alone, so one parse per formula and set of names (the last one kept).
 std::vector<char> structural(const Scene& s) {
+  if (s.params.empty()) return {};  // nothing to tell apart: no parse (a large model's costs tens of ms)
   thread_local std::string last;
   thread_local std::vector<char> flags;
   std::string names = s.formula;
@@ -39,6 +40,15 @@ std::vector<char> structural(const Scene& s) {
   }
   last = names;
   return flags;
+}
+// What a parse depends on: the formula and every parameter's value.
+std::string parsed_key(const Scene& s) {
+  std::string k = s.formula + "|params";
+  for (const auto& [name, value] : s.params) {
+    k += "|" + name;
+    append_num(k, value);
+  }
+  return k;
 }
 }  // namespace
 
@@ -168,7 +178,9 @@ SurfaceEditor::Request SurfaceEditor::request(const Scene& want, const RenderOpt
   if (k == failed_key_) return Request::Failed;
   // A formula error shows at once, not after a build has started.
   try {
-    parse(want.formula, want.params);
+    parsed_key_.clear();
+    parsed_ = parse(want.formula, want.params);
+    parsed_key_ = parsed_key(want);
   } catch (...) {
     record_failure(k);
     return Request::Failed;
@@ -178,6 +190,10 @@ SurfaceEditor::Request SurfaceEditor::request(const Scene& want, const RenderOpt
   else if (in_flight_) waiting_ = std::move(b);
   else start(std::move(b));
   return Request::Building;
+}
+
+const Expr* SurfaceEditor::parsed(const Scene& s) const {
+  return !parsed_key_.empty() && parsed_key_ == parsed_key(s) ? &parsed_ : nullptr;
 }
 
 void SurfaceEditor::start(Build b) {

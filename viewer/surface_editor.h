@@ -74,6 +74,10 @@ class SurfaceEditor {
   // (see the top of this file). Errors of the build itself show in poll().
   enum class Request { Current, Building, Failed };
   Request request(const Scene& want, const RenderOptions& opts);
+  // The DAG request() parsed `s`'s formula and params into, if it was the
+  // latest it parsed (the worker's preview reuses it: a large model's parse
+  // is tens of milliseconds); null otherwise.
+  const Expr* parsed(const Scene& s) const;
   // Takes a finished build into the cache (current if it is the newest
   // request; its error in error() if it failed) and starts the waiting one.
   // Returns true if the current surface changed. Vulkan and internal errors
@@ -145,6 +149,8 @@ class SurfaceEditor {
   std::exception_ptr build_error_;
   std::function<void()> on_built_;
   uint64_t builds_started_ = 0;
+  std::string parsed_key_;  // formula and params of parsed_
+  Expr parsed_;
   void start(Build b);
   // Makes a cached key current (params and knobs from the request); false
   // (error() says why) if a parameter value is refused.

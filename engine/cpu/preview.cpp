@@ -172,7 +172,12 @@ struct Ctx {
     ++st.covered;
   }
 
+  bool cancelled() const { return opts.cancel && opts.cancel->load(std::memory_order_relaxed); }
+
   void region(int x0, int y0, int x1, int y1, const PreviewTape& t, const std::vector<Piece>& in) {
+    // Checked in every region: a tile of a large model takes a good part of a
+    // second, too long for a stale preview to hold up the next.
+    if (cancelled()) return;
     std::vector<Piece> kept;
     Interval hull[3];
     if (!test(t, frustum::span_of(cam, x0, y0, x1, y1), in, kept, hull)) return;
@@ -233,12 +238,13 @@ bool render_preview(const Expr& e, const PreviewTape& tape, const Scene& scene, 
   bool done = true;
   for (int y = 0; y < H && done; y += kPreviewTile)
     for (int x = 0; x < W; x += kPreviewTile) {
-      if (opts.cancel && opts.cancel->load(std::memory_order_relaxed)) {
+      if (ctx.cancelled()) {
         done = false;
         break;
       }
       if (!tape.empty()) ctx.region(x, y, std::min(W, x + kPreviewTile), std::min(H, y + kPreviewTile), tape, all);
     }
+  if (ctx.cancelled()) done = false;  // (a region may have stopped part-way)
   if (stats) *stats = ctx.st;
   return done;
 }

@@ -27,7 +27,7 @@ namespace beamcast {
 inline constexpr int kPreviewTile = 16;
 
 struct PreviewOptions {
-  // Checked once a tile: when set, render_preview stops and returns false
+  // Checked in every region: when set, render_preview stops and returns false
   // (the viewer sets it when the compiled renderer arrives or a new edit does).
   const std::atomic<bool>* cancel = nullptr;
   // Pieces one frustum test may split before it keeps the rest (sound: a kept

@@ -101,8 +101,11 @@ TEST(BackgroundBuild, APreviewOfTheNewSurfaceComesBeforeItsCompileAndTheCompiled
   sb.image.width = pre->frame.width;
   sb.image.height = pre->frame.height;
   const Frame ref = render_reference(sb, reference_options_for(sb));
-  for (size_t i = 0; i < ref.depth.size(); ++i)
-    if (ref.rgba[4 * i + 3] > 0.0f) ASSERT_GT(pre->frame.rgba[4 * i + 3], 0.0f) << "pixel " << i;
+  for (size_t i = 0; i < ref.depth.size(); ++i) {
+    if (ref.rgba[4 * i + 3] > 0.0f) {
+      ASSERT_GT(pre->frame.rgba[4 * i + 3], 0.0f) << "pixel " << i;
+    }
+  }
   Scene sa = sb;
   sa.formula = a;
   EXPECT_LT(covered(pre->frame), covered(render_reference(sa, reference_options_for(sa))));
