@@ -207,12 +207,13 @@ void RenderWorker::run() {
       wake_();
       std::optional<RenderOutput> out;
       larger_preview_ = false;
+      if (req != SurfaceEditor::Request::Failed) good_surface_ = job.scene;
       if (editor_.building()) {
-        // The builder holds the device: the newest surface on the CPU.
-        const bool own = req != SurfaceEditor::Request::Failed;
-        if (own || editor_.has_surface()) {
+        // The builder holds the device: the newest good surface on the CPU
+        // (after a formula error, the one being built or shown).
+        if (good_surface_) {
           out.emplace();
-          if (preview(job, own ? job.scene : editor_.surface(), preview_level_, *out)) ++preview_level_;
+          if (preview(job, *good_surface_, preview_level_, *out)) ++preview_level_;
           else out.reset();
         }
       } else if (editor_.has_surface()) {
@@ -230,8 +231,8 @@ void RenderWorker::run() {
         last_job_.reset();  // done: nothing to refine until the next job
       }
       std::lock_guard<std::mutex> lock(mu_);
-      if (out) done_ = std::move(out);
       more_preview_ = editor_.building() && out && out->cpu_preview && larger_preview_;
+      if (out) done_ = std::move(out);
       rendering_ = false;
     } catch (...) {
       std::lock_guard<std::mutex> lock(mu_);

@@ -115,6 +115,7 @@ class RenderWorker {
   int preview_level_ = 0;                      // worker thread: the next CPU preview's
   bool larger_preview_ = false;                // worker thread: the last preview was below the job's size
   std::atomic<bool> cancel_{false};            // stops a CPU preview: a new job or a finished build
+  std::optional<Scene> good_surface_;          // worker thread: the newest request that did not fail
   std::string preview_key_;                    // worker thread: the surface of preview_expr_
   Expr preview_expr_;
   PreviewTape preview_tape_;

@@ -162,8 +162,12 @@ bool SurfaceEditor::apply(const Scene& want, const RenderOptions& opts) {
 
 SurfaceEditor::Request SurfaceEditor::request(const Scene& want, const RenderOptions& opts) {
   const std::string k = key(want, opts);
-  latest_key_ = k;
+  // A request that fails does not count as the newest: the build of the
+  // last good one still becomes current when it lands, as apply would
+  // have left it current.
+  if (k == failed_key_) return Request::Failed;
   if (current_ && current_->key == k) {
+    latest_key_ = k;
     waiting_.reset();  // superseded by a surface already there
     if (!set_params(want)) return Request::Failed;
     set_knobs(opts);
@@ -173,9 +177,9 @@ SurfaceEditor::Request SurfaceEditor::request(const Scene& want, const RenderOpt
   for (auto it = cache_.begin(); it != cache_.end(); ++it)
     if (it->key == k) {
       waiting_.reset();
+      latest_key_ = k;
       return make_current(it, want, opts) ? Request::Current : Request::Failed;
     }
-  if (k == failed_key_) return Request::Failed;
   // A formula error shows at once, not after a build has started.
   try {
     parsed_key_.clear();
@@ -185,6 +189,7 @@ SurfaceEditor::Request SurfaceEditor::request(const Scene& want, const RenderOpt
     record_failure(k);
     return Request::Failed;
   }
+  latest_key_ = k;
   Build b{k, want, opts};
   if (in_flight_ && in_flight_->key == k) waiting_.reset();
   else if (in_flight_) waiting_ = std::move(b);

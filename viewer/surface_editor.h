@@ -67,7 +67,8 @@ class SurfaceEditor {
   // they are not the user's formula's fault.
   bool apply(const Scene& want, const RenderOptions& opts);
 
-  // The same without waiting for a compile: Current when `want` is current
+  // The same without waiting for a compile (a failed request leaves the
+  // newest good one to become current when built): Current when `want` is current
   // now (as apply would make it: cached, or only params or knobs changed),
   // Failed on a formula error (error() says why; parsed here, at once) or an
   // unchanged request that failed, else Building: its build runs or waits

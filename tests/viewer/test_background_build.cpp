@@ -63,12 +63,14 @@ RenderJob job_for(uint64_t generation, const std::string& formula) {
   return job;
 }
 
-// The next output of `formula`; fails the test after wait_output's limit.
-std::optional<RenderOutput> wait_for(RenderWorker& w, const std::string& formula, bool cpu_preview) {
+// The next output of `formula` (for a job of `generation` or later); empty
+// after wait_output's limit.
+std::optional<RenderOutput> wait_for(RenderWorker& w, const std::string& formula, bool cpu_preview,
+                                     uint64_t generation = 0) {
   for (;;) {
     std::optional<RenderOutput> out = test::wait_output(w);
     if (!out) return out;
-    if (out->formula == formula && out->cpu_preview == cpu_preview) return out;
+    if (out->formula == formula && out->cpu_preview == cpu_preview && out->generation >= generation) return out;
   }
 }
 
@@ -129,7 +131,7 @@ TEST(BackgroundBuild, AnEditDuringABuildSupersedesTheOneWaiting) {
   worker.post(job_for(2, c));
   ASSERT_TRUE(wait_for(worker, c, true).has_value());  // c waits behind b's build
   worker.post(job_for(3, d));
-  std::optional<RenderOutput> pd = wait_for(worker, d, true);  // d replaces c
+  std::optional<RenderOutput> pd = wait_for(worker, d, true, 3);  // d replaces c
   ASSERT_TRUE(pd.has_value());
   EXPECT_EQ(pd->generation, 3u);
   gate.set(true);
@@ -139,6 +141,33 @@ TEST(BackgroundBuild, AnEditDuringABuildSupersedesTheOneWaiting) {
   // b was built (a build cannot stop), then d; c never was.
   std::lock_guard<std::mutex> lock(gate.mu);
   EXPECT_EQ(gate.built, (std::vector<std::string>{b, d}));
+  test::expect_no_validation();
+}
+
+// A typo while the last good edit builds: the error shows, the preview stays
+// that edit's, and its build still becomes current when it lands (as a
+// synchronous build would have left it).
+TEST(BackgroundBuild, ATypoDuringABuildKeepsTheBuildingSurface) {
+  GatedFactory gate;
+  RenderWorker worker(test::device(), [] {}, 0, gate.factory());
+  const std::string a = "x^2 + y^2 + z^2 - 1", b = "x^2 + y^2 + z^2 - 0.25";
+  gate.set(true);
+  worker.post(job_for(1, a));
+  ASSERT_TRUE(wait_for(worker, a, false).has_value());
+  gate.set(false);
+  worker.post(job_for(2, b));
+  ASSERT_TRUE(wait_for(worker, b, true).has_value());
+  worker.post(job_for(3, "x^2 + y^2 + z^2 - 0.25 +"));
+  std::optional<RenderOutput> pre = wait_for(worker, b, true, 3);
+  ASSERT_TRUE(pre.has_value());
+  EXPECT_EQ(pre->generation, 3u);
+  ASSERT_TRUE(worker.status().error.has_value());
+  EXPECT_EQ(worker.status().error->kind, ErrorKind::Parse);
+  gate.set(true);
+  std::optional<RenderOutput> full = wait_for(worker, b, false);
+  ASSERT_TRUE(full.has_value());
+  EXPECT_EQ(full->generation, 3u);
+  EXPECT_EQ(worker.status().formula, b);
   test::expect_no_validation();
 }
 
