@@ -109,7 +109,9 @@ int run_worker(const Args& a) {
   const size_t nodes = parse(s.formula, s.params).nodes.size();
   const std::unique_ptr<vk::Context> device = open_device(a.get("--device").value_or(""), false);
   auto t0 = std::chrono::steady_clock::now();
-  Renderer r(*device, s, {});
+  RenderOptions ro;
+  ro.beam.pruning = !a.has("--no-pruning");
+  Renderer r(*device, s, ro);
   const double compile_ms = ms_since(t0);
   const std::string prefix = *a.get("--out");
   for (int size : sizes) {
@@ -124,11 +126,19 @@ int run_worker(const Args& a) {
     const RenderResult& med = runs[runs.size() / 2];
     const RenderStats& m = med.stats;
     const double px = static_cast<double>(size) * size;
-    // Evaluated ops per interval evaluation, per grid: the whole model at
-    // every one, there being no per-beam pruning yet; named so that pruning
-    // can fill in what its beams evaluate.
+    // Evaluated ops per interval evaluation, per grid: where the casts
+    // prune, the ops their evaluations ran (the beams' region evaluations
+    // among them) over those evaluations, else the whole model's nodes.
     std::vector<double> ops_per_eval;
-    for (uint64_t e : m.interval_evals_per_level) ops_per_eval.push_back(e ? static_cast<double>(nodes) : 0.0);
+    for (size_t l = 0; l < m.interval_evals_per_level.size(); ++l) {
+      const uint64_t e = m.interval_evals_per_level[l];
+      if (m.ops_per_level.empty()) {
+        ops_per_eval.push_back(e ? static_cast<double>(nodes) : 0.0);
+        continue;
+      }
+      const uint64_t all = e + m.prune_evals_per_level[l];  // the beams' region evaluations too
+      ops_per_eval.push_back(all ? static_cast<double>(m.ops_per_level[l]) / static_cast<double>(all) : 0.0);
+    }
     uint64_t hits = 0;
     for (size_t k = 0; k < px; ++k) hits += med.frame.rgba[4 * k + 3] > 0.0f;
     std::ostringstream os;
@@ -138,7 +148,9 @@ int run_worker(const Args& a) {
        << "\ninterval_evals_per_px " << m.interval_evals / px << "\nmean_value_evals_per_px "
        << m.mean_value_evals / px << "\npoint_evals_per_px " << m.point_evals / px << "\ninterval_evals_by_level "
        << joined(m.interval_evals_per_level, ";") << "\nbeams_by_level " << joined(m.beams_per_level, ";")
-       << "\nops_per_eval_by_level " << joined(ops_per_eval, ";") << "\npool_used 0\ndevice_memory_mb "
+       << "\nops_per_eval_by_level " << joined(ops_per_eval, ";") << "\nfull_ops "
+       << (m.full_ops ? static_cast<double>(m.full_ops) : static_cast<double>(nodes)) << "\npruning "
+       << (m.ops_per_level.empty() ? 0 : 1) << "\npool_used 0\ndevice_memory_mb "
        << m.device_memory_bytes / 1048576.0 << "\nundecided " << m.undecided << "\ncovered_px " << hits << "\n";
     write_text_file(prefix + "_" + std::to_string(size) + ".txt", os.str());
     if (a.has("--images")) write_color_image(med.frame, prefix + "_" + std::to_string(size) + ".png");
@@ -171,7 +183,7 @@ struct Row {
   double frame_ms = kNaN, wall_ms = kNaN, process_ms = kNaN, compile_ms = kNaN, first_frame_ms = kNaN;
   double peak_rss_mb = kNaN, device_memory_mb = kNaN, pool_used = kNaN;
   double interval_pp = kNaN, mean_value_pp = kNaN, point_pp = kNaN;
-  double nodes = kNaN, covered_px = kNaN;
+  double nodes = kNaN, covered_px = kNaN, full_ops = kNaN, pruning = kNaN;
   std::string frames_ms, interval_evals_by_level, beams_by_level, ops_per_eval_by_level;
 };
 
@@ -190,7 +202,8 @@ std::string tail(const std::string& s) {
 const char* kCsvHeader =
     "tool,scene,size,round,status,frame_ms,wall_ms,process_ms,compile_ms,first_frame_ms,peak_rss_mb,"
     "device_memory_mb,interval_evals_per_px,mean_value_evals_per_px,point_evals_per_px,nodes,"
-    "ops_per_eval_by_level,interval_evals_by_level,beams_by_level,pool_used,covered_px,frames_ms,note";
+    "ops_per_eval_by_level,interval_evals_by_level,beams_by_level,pool_used,covered_px,frames_ms,full_ops,pruning,"
+    "note";
 
 std::string csv_row(const Row& r) {
   std::ostringstream os;
@@ -199,7 +212,8 @@ std::string csv_row(const Row& r) {
      << "," << num(r.peak_rss_mb) << "," << num(r.device_memory_mb) << "," << num(r.interval_pp) << ","
      << num(r.mean_value_pp) << "," << num(r.point_pp) << "," << num(r.nodes) << "," << r.ops_per_eval_by_level
      << "," << r.interval_evals_by_level << "," << r.beams_by_level << "," << num(r.pool_used) << ","
-     << num(r.covered_px) << "," << r.frames_ms << "," << tail(r.note);
+     << num(r.covered_px) << "," << r.frames_ms << "," << num(r.full_ops) << "," << num(r.pruning) << ","
+     << tail(r.note);
   return os.str();
 }
 
@@ -221,6 +235,7 @@ std::string json_row(const Row& r) {
      << ", \"interval_evals_by_level\": " << list(semis(r.interval_evals_by_level))
      << ", \"beams_by_level\": " << list(semis(r.beams_by_level)) << ", \"pool_used\": " << jnum(r.pool_used)
      << ", \"covered_px\": " << jnum(r.covered_px) << ", \"frames_ms\": " << list(semis(r.frames_ms))
+     << ", \"full_ops\": " << jnum(r.full_ops) << ", \"pruning\": " << jnum(r.pruning)
      << ", \"note\": " << jstr(r.note) << "}";
   return os.str();
 }
@@ -263,7 +278,7 @@ int cmd_bench_models(int argc, char** argv) {
   Args a(argc, argv, 2,
          {"--suite", "--scenes", "--models", "--sizes", "--frames", "--rounds", "--threads", "--peers", "--skip",
           "--only", "--time-limit", "--out", "--device", "--charts", "--results-md", "--worker"},
-         {"--list", "--no-charts", "--images"});
+         {"--list", "--no-charts", "--images", "--no-pruning", "--compare-pruning"});
   if (a.get("--worker")) return run_worker(a);
   const std::string dir = a.get("--scenes").value_or("scenes");
   const std::string models_dir = a.get("--models").value_or("models");
@@ -340,7 +355,8 @@ int cmd_bench_models(int argc, char** argv) {
   for (const Peer* p : {&fidget, &libfive})
     std::printf("  %s: %s\n", p->name.c_str(), p->absent.empty() ? (p->exe + " (" + p->commit + ")").c_str()
                                                                  : ("absent: " + p->absent).c_str());
-  std::printf("  pool: absent (no per-beam pruning yet): pool_used is 0\n");
+  std::printf("  pruning: each beam's choices over its search region, narrowed per search segment (no pool yet: pool_used is 0)%s\n",
+              a.has("--compare-pruning") ? "; beamcast-np: pruning off" : "");
   for (const Model& m : models)
     if (!m.skip.empty())
       std::printf("  %s: beamcast skipped (%s); --skip none runs it under the time limit\n", m.name.c_str(),
@@ -364,8 +380,8 @@ int cmd_bench_models(int argc, char** argv) {
     // Summary: per model and size, the medians over rounds and the ratios.
     std::ostringstream summary_js;
     if (final)
-      std::printf("\n%-10s %5s %12s %12s %12s %12s %12s %9s\n", "model", "size", "beam dev ms", "beam wall ms",
-                  "fidget ms", "libfive ms", "compile ms", "fidget/beam");
+      std::printf("\n%-10s %5s %12s %12s %12s %12s %12s %9s %12s\n", "model", "size", "beam dev ms", "beam wall ms",
+                  "fidget ms", "libfive ms", "compile ms", "fidget/beam", "unpruned ms");
     bool first_summary = true;
     for (const Model& m : models)
       for (int size : sizes) {
@@ -379,16 +395,17 @@ int cmd_bench_models(int argc, char** argv) {
           }
         auto med = [&](const std::string& k) { return v.count(k) ? median(v[k]) : kNaN; };
         double b = med("beamcast/frame"), bw = med("beamcast/wall"), f = med("fidget/frame"), l = med("libfive/frame");
+        const double np = med("beamcast-np/frame");
         if (final)
-          std::printf("%-10s %5d %12.1f %12.1f %12.1f %12.1f %12.0f %9.2f\n", m.name.c_str(), size, b, bw, f, l,
-                      med("beamcast/compile"), f / b);
+          std::printf("%-10s %5d %12.1f %12.1f %12.1f %12.1f %12.0f %9.2f %12.1f\n", m.name.c_str(), size, b, bw, f,
+                      l, med("beamcast/compile"), f / b, np);
         summary_js << (first_summary ? "" : ",\n") << "    {\"scene\": " << jstr(m.name) << ", \"size\": " << size
                    << ", \"nodes\": " << m.nodes << ", \"beamcast_frame_ms\": " << jnum(b)
                    << ", \"beamcast_wall_ms\": " << jnum(bw) << ", \"beamcast_compile_ms\": "
                    << jnum(med("beamcast/compile")) << ", \"beamcast_peak_rss_mb\": " << jnum(med("beamcast/rss"))
                    << ", \"fidget_ms\": " << jnum(f) << ", \"fidget_peak_rss_mb\": " << jnum(med("fidget/rss"))
                    << ", \"libfive_ms\": " << jnum(l) << ", \"libfive_peak_rss_mb\": " << jnum(med("libfive/rss"))
-                   << ", \"fidget_over_beamcast\": " << jnum(f / b) << ", \"fidget_over_beamcast_wall\": "
+                   << ", \"beamcast_unpruned_frame_ms\": " << jnum(np) << ", \"fidget_over_beamcast\": " << jnum(f / b) << ", \"fidget_over_beamcast_wall\": "
                    << jnum(f / bw) << ", \"libfive_over_beamcast\": " << jnum(l / b)
                    << ", \"rounds_ok\": {\"beamcast\": " << v["beamcast/frame"].size()
                    << ", \"fidget\": " << v["fidget/frame"].size() << ", \"libfive\": " << v["libfive/frame"].size()
@@ -408,8 +425,9 @@ int cmd_bench_models(int argc, char** argv) {
        << jstr("fidget-cli render3d -i TAPE -s SIZE --isometric --eval jit -t THREADS --mode heightmap -N FRAMES")
        << "}, \"libfive\": {\"exe\": " << jstr(libfive.exe) << ", \"commit\": " << jstr(libfive.commit)
        << ", \"absent\": " << jstr(libfive.absent) << ", \"command\": " << jstr("lf_vm TAPE SIZE THREADS FRAMES")
-       << "}},\n  \"pool\": \"absent: no per-beam pruning yet, so pool_used is 0 and ops_per_eval_by_level is the "
-          "whole model at every grid\",\n  \"measures\": {\"frame_ms\": \"beamcast: device time of one frame, the "
+       << "}},\n  \"pool\": \"absent: each beam records its choices over its search region, narrowed at each "
+          "search segment's root, and keeps them in registers, so pool_used is 0; ops_per_eval_by_level is the mean of the ops a grid's evaluations ran "
+          "where it prunes (full_ops: an unpruned evaluation's), else the model's nodes\",\n  \"measures\": {\"frame_ms\": \"beamcast: device time of one frame, the "
           "median of the frames after a warm-up frame; fidget: its ms/frame, the mean of -N frames in one process "
           "after the shape is built; libfive: the median of the driver's timed Heightmap::render calls\", "
           "\"wall_ms\": \"beamcast: wall time of the same frames (submission, wait, read-back); the peers: as "
@@ -435,13 +453,15 @@ int cmd_bench_models(int argc, char** argv) {
     std::fflush(stdout);
   };
   std::map<std::string, std::string> given_up;  // (tool/model) -> why later runs are not tried
-  ChildRun worker;                              // beamcast's process of this round and model
+  std::map<std::string, ChildRun> worker;       // beamcast's process (per tool) of this round and model
   const std::string self = fs::read_symlink("/proc/self/exe", ec).string();
   const std::string thr = std::to_string(threads);
   for (int round = 0; round < rounds; ++round) {
     for (const Model& m : models)
       for (int size : sizes) {
+        // beamcast-np: beamcast with pruning off (--compare-pruning).
         std::vector<std::string> tools = {"beamcast", "fidget", "libfive"};
+        if (a.has("--compare-pruning")) tools.insert(tools.begin() + 1, "beamcast-np");
         if (round % 2) std::reverse(tools.begin(), tools.end());
         for (const std::string& tool : tools) {
           Row row{tool, m.name, size, round};
@@ -449,6 +469,7 @@ int cmd_bench_models(int argc, char** argv) {
                                                              std::to_string(size);
           const std::string image = round == 0 ? stem + ".png" : "";
           const Peer* peer = tool == "fidget" ? &fidget : tool == "libfive" ? &libfive : nullptr;
+          const bool unpruned = tool == "beamcast-np";
           if (peer && !peer->absent.empty()) {
             if (round == 0 && &m == &models.front() && size == sizes.front()) {
               row.status = "absent";
@@ -471,16 +492,17 @@ int cmd_bench_models(int argc, char** argv) {
           if (!peer) {
             // One process for every size (one compile): run at the first
             // size's turn, its rows handed out at each size's.
-            const std::string prefix = raw + "/models_beamcast_" + m.name;
+            const std::string prefix = raw + "/models_" + tool + "_" + m.name;
             if (size == sizes.front()) {
               std::vector<std::string> cmd = {self, "bench", "--suite", "models", "--worker", m.scene, "--sizes",
                                               joined(sizes, ","), "--frames", std::to_string(frames), "--out", prefix};
               if (auto d = a.get("--device")) cmd.insert(cmd.end(), {"--device", *d});
               if (round == 0) cmd.push_back("--images");
+              if (unpruned) cmd.push_back("--no-pruning");
               for (int z : sizes) fs::remove(prefix + "_" + std::to_string(z) + ".txt", ec);
-              worker = run_child(cmd, {{"LP_NUM_THREADS", thr}}, prefix + ".log", limit_s);
+              worker[tool] = run_child(cmd, {{"LP_NUM_THREADS", thr}}, prefix + ".log", limit_s);
             }
-            c = worker;
+            c = worker[tool];
             if (!failed(c, row, limit_s)) {
               auto kv = read_kv(prefix + "_" + std::to_string(size) + ".txt");
               row.frame_ms = kv_num(kv, "frame_ms");
@@ -494,6 +516,8 @@ int cmd_bench_models(int argc, char** argv) {
               row.nodes = kv_num(kv, "nodes");
               row.pool_used = kv_num(kv, "pool_used");
               row.covered_px = kv_num(kv, "covered_px");
+              row.full_ops = kv_num(kv, "full_ops");
+              row.pruning = kv_num(kv, "pruning");
               row.frames_ms = kv["frames_ms"];
               row.ops_per_eval_by_level = kv["ops_per_eval_by_level"];
               row.interval_evals_by_level = kv["interval_evals_by_level"];

@@ -18,8 +18,39 @@ namespace beamcast::codegen {
 // shader's copy in a global variable (assemble_shader).
 std::string slot_ref(int k);
 
+// The pruned evaluator's capture (generate_pruned_interval_evaluator): each
+// node's code filed apart, so that the code only one side of a min/max
+// reaches can be laid out in a block its choice guards; the code before the
+// first node (head) and after the walk (tail); and each min/max that a
+// choice selects, with its operands' enclosures, to be emitted when the
+// blocks are laid out.
+struct Capture {
+  struct Choice {
+    int node;
+    Op op;
+    std::string a, b, var, mag;  // mag: the deferred emitter's magnitude variable, else empty
+  };
+  int cur = -1;
+  std::string head, tail, defs;
+  std::vector<std::string> text;
+  std::vector<Choice> choices;
+  std::vector<int> choice_of;  // per node: its choice, or -1
+  explicit Capture(size_t nodes) : text(nodes), choice_of(nodes, -1) {}
+};
+
 class EmitterBase {
  public:
+  Capture* cap = nullptr;
+  void begin_node(size_t i) {
+    if (!cap) return;
+    flush();
+    cap->cur = static_cast<int>(i);
+  }
+  void flush() {
+    if (!cap) return;
+    (cap->cur >= 0 ? cap->text[cap->cur] : cap->head) += os_.str();
+    os_.str("");
+  }
   // A library call returning IG; its fields become quantities.
   std::string emit_ig(const std::string& expr) {
     std::string name = "g" + std::to_string(next_++);
@@ -55,6 +86,8 @@ bool walk_chain_rule(const Expr& e, bool gradient, E& em, std::vector<GT>& v) {
     }
   for (size_t i = 0; i < e.nodes.size(); ++i) {
     if (!live[i]) continue;
+    // An emitter that files its code per node (the pruned evaluator's) is told where each begins.
+    if constexpr (requires { em.begin_node(i); }) em.begin_node(i);
     const Node& n = e.nodes[i];
     GT& r = v[i];
     for (QT& d : r.d) d = QT::constant({0.0, 0.0});

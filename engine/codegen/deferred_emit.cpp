@@ -251,6 +251,20 @@ class DeferredEmitter : public EmitterBase {
   bool library(Op op, const DG* a, const DG* b, bool gradient, DG& r) {
     if (point_ || !deferrable_library_op(op)) return false;  // (the point arithmetic: polynomials only)
     std::string name(info(op).name);
+    if (cap && !gradient && (op == Op::Min || op == Op::Max)) {  // laid out with its blocks, as library_result
+      const std::string n = std::to_string(next_++);
+      os_ << "  vec2 t" << n << ";\n  float m" << n << ";\n";
+      cap->choice_of[cap->cur] = static_cast<int>(cap->choices.size());
+      cap->choices.push_back({cap->cur, op, out(a->v), out(b->v), "t" + n, "m" + n});
+      guard_.push_back("m" + n);
+      DQ q;
+      q.var = "t" + n;
+      q.mag = "m" + n;
+      q.mag_at_t = t_;
+      q.exact = true;
+      r.v = q;
+      return true;
+    }
     if (!gradient) {
       r.v = library_result("i_" + name + "(" + out(a->v) + (b ? ", " + out(b->v) : "") + ")");
       return true;
@@ -322,12 +336,15 @@ class DeferredEmitter : public EmitterBase {
 // false if the formula has ops deferred rounding does not take. `point`:
 // the body of bc_f_point_bound (no gradient).
 bool emit_deferred(const Expr& e, bool gradient, bool point, int log2_t, std::ostringstream& os, double* max_mag,
-                   std::string* defs) {
+                   std::string* defs, Capture* cap = nullptr) {
   DeferredEmitter em(os, std::ldexp(1.0, log2_t), point);
+  em.cap = cap;
   if (point) os << "  float X = p.x, Y = p.y, Z = p.z;\n  float mX = u_mag_p(X), mY = u_mag_p(Y), mZ = u_mag_p(Z);\n";
   else os << "  float mX = u_mag(X), mY = u_mag(Y), mZ = u_mag(Z);\n";
   std::vector<DG> v(e.nodes.size());
   if (!walk_chain_rule<DeferredEmitter, DQ, DG>(e, gradient, em, v) || em.failed) return false;
+  em.flush();
+  if (cap) cap->cur = -1;  // what follows is the tail
   const DG& root = v[e.root];
   const std::string ok = em.guard();
   // (bc_empty: a library op's argument was wholly outside its domain.)
@@ -345,6 +362,24 @@ bool emit_deferred(const Expr& e, bool gradient, bool point, int log2_t, std::os
   return true;
 }
 }  // namespace
+
+bool deferred_pruned_body(const Expr& e, Capture& cap) {
+  int best = -1;
+  for (int k = 10; k <= 60; k += 2) {  // the T deferred_body takes
+    std::ostringstream os;
+    double m = 0.0;
+    std::string d;
+    if (!emit_deferred(e, false, false, k, os, &m, &d)) return false;
+    if (!(m < std::ldexp(1.0, 100))) break;
+    best = k;
+  }
+  if (best < 0) return false;
+  std::ostringstream os;
+  double m = 0.0;
+  if (!emit_deferred(e, false, false, best, os, &m, &cap.defs, &cap)) return false;
+  cap.tail = os.str();
+  return true;
+}
 
 std::string deferred_body(const Expr& e, bool gradient, bool point, std::string* defs) {
   int best = -1;

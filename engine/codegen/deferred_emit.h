@@ -15,4 +15,9 @@ namespace beamcast::codegen {
 // too small). The power helpers it calls are appended to `defs`.
 std::string deferred_body(const Expr& e, bool gradient, bool point, std::string* defs);
 
+struct Capture;
+// The same body of bc_f_interval, filed per node into `cap` for the pruned
+// evaluator (codegen/chain_rule.h); false where deferred_body gives "".
+bool deferred_pruned_body(const Expr& e, Capture& cap);
+
 }  // namespace beamcast::codegen

@@ -40,6 +40,7 @@ const char* lib_of(Evaluator w) {
     case Evaluator::PointBound: return "lib/interval.glsl";  // its `deferred` section
     case Evaluator::Affine: return "lib/affine.glsl";
     case Evaluator::Polynomial: return "lib/poly.glsl";
+    case Evaluator::IntervalPruned: return "lib/interval.glsl";
   }
   return "";
 }
@@ -117,6 +118,7 @@ std::string generate_unsplit(const Expr& e, Evaluator w) {
   if (w == Evaluator::Interval || w == Evaluator::IntervalGradient)
     return codegen::generate_interval_evaluator(e, w == Evaluator::IntervalGradient);
   if (w == Evaluator::PointBound) return codegen::generate_point_bound_evaluator(e);
+  if (w == Evaluator::IntervalPruned) return codegen::generate_pruned_interval_evaluator(e).text;
   // The point and gradient evaluators: one library call per node.
   const bool gradient = w == Evaluator::Gradient;
   const char* T = gradient ? "vec4" : "float";
@@ -308,7 +310,7 @@ std::string assemble_shader(const Expr& e, const std::string& pass, const std::v
   }
   os << library_sections(std::string(embedded::source(lib_of(Evaluator::Interval))), iv_ops);
   for (Evaluator w : evaluators)
-    if (w != Evaluator::Interval && w != Evaluator::PointBound) {
+    if (w != Evaluator::Interval && w != Evaluator::PointBound && w != Evaluator::IntervalPruned) {
       std::vector<std::string> w_ops = ops;
       if (w == Evaluator::Affine)
         for (std::string& n : codegen::affine_extra_sections(e)) w_ops.push_back(std::move(n));

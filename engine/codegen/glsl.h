@@ -16,6 +16,9 @@
 //   void  bc_f_poly(vec3 c, vec3 e, out float q[5]) F(c + s e) as a polynomial in s, for
 //                                                 the formulas check_analytic() takes
 //                                                 (codegen/poly_emit.h); needs Point listed
+//   vec2  bc_f_interval_pruned(vec2 X, Y, Z, bool record)  the natural extension pruned by the
+//                                                 choices of its min/max nodes (codegen/interval_emit.h);
+//                                                 only for formulas with a min or max
 // and assembles a compute shader from fragments: the version and defines, the
 // shared header (shaders/common/types.h), the op library sections the formula
 // uses (shaders/lib/*.glsl), the generated evaluators, and the pass's main.
@@ -27,7 +30,7 @@
 
 namespace beamcast {
 
-enum class Evaluator { Interval, Point, Gradient, IntervalGradient, PointBound, Affine, Polynomial };
+enum class Evaluator { Interval, Point, Gradient, IntervalGradient, PointBound, Affine, Polynomial, IntervalPruned };
 
 struct ShaderOptions {
   // BC_WIDEN_EXACT: every op widened to the exact next float; else polynomial

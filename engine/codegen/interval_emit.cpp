@@ -35,6 +35,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <sstream>
 #include <vector>
 
@@ -43,6 +44,7 @@
 #include "codegen/powers.h"
 #include "interval/interval.h"
 #include "shaders/common/types.h"
+#include "util/error.h"
 
 namespace beamcast::codegen {
 
@@ -164,6 +166,14 @@ class Emitter : public EmitterBase {
   // 4. The library op.
   bool library(Op op, const G* a, const G* b, bool gradient, G& r) {
     std::string name(info(op).name);
+    if (cap && !gradient && (op == Op::Min || op == Op::Max)) {  // laid out with its blocks
+      std::string var = "t" + std::to_string(next_++);
+      os_ << "  vec2 " << var << ";\n";
+      cap->choice_of[cap->cur] = static_cast<int>(cap->choices.size());
+      cap->choices.push_back({cap->cur, op, glsl(a->v), glsl(b->v), var, ""});
+      r.v = Q::glsl_var(var);
+      return true;
+    }
     if (!gradient) {
       r.v = emit("i_" + name + "(" + glsl(a->v) + (b ? ", " + glsl(b->v) : "") + ")");
       return true;
@@ -213,6 +223,218 @@ std::string generate_point_bound_evaluator(const Expr& e) {
   if (!deferred.empty()) os << "#endif\n";
   os << "}\n";
   return "// Generated from: " + e.formula + "\n" + defs + os.str();
+}
+
+
+namespace {
+// How deep guarded blocks nest at most: a choice whose min/max sits deeper
+// selects its side but guards nothing (a long min-chain would otherwise nest
+// a block per link).
+constexpr int kMaxGuardDepth = 48;
+
+// The GLSL of the choice helpers the pruned evaluator calls (once per shader).
+std::string choice_helpers(bool has_min, bool has_max) {
+  std::string h = "#ifndef BC_CHOICE_HELPERS\n#define BC_CHOICE_HELPERS\n";
+  // c: the choice's 2 bits (1: the left side alone is live, 2: the right,
+  // 3: both). keep: the bits a region's enclosures a, b leave (an empty
+  // side decides nothing).
+  if (has_min)
+    h += "vec2 bc_pick_min(uint c, vec2 a, vec2 b) { return c == 3u ? i_min(a, b) : c == 1u ? a : b; }\n"
+         "uint bc_keep_min(vec2 a, vec2 b) {\n"
+         "  if (!(a.x <= a.y && b.x <= b.y)) return 3u;\n"
+         "  return a.y <= b.x ? 1u : b.y <= a.x ? 2u : 3u;\n}\n";
+  if (has_max)
+    h += "vec2 bc_pick_max(uint c, vec2 a, vec2 b) { return c == 3u ? i_max(a, b) : c == 1u ? a : b; }\n"
+         "uint bc_keep_max(vec2 a, vec2 b) {\n"
+         "  if (!(a.x <= a.y && b.x <= b.y)) return 3u;\n"
+         "  return a.x >= b.y ? 1u : b.x >= a.y ? 2u : 3u;\n}\n";
+  return h + "#endif\n";
+}
+}  // namespace
+
+namespace {
+// Moves the declarations of a node's code to the function's top (`decls`),
+// since the node may sit in a guarded block and its value be read after it:
+// `  vec2 t5 = e;` becomes `  t5 = e;`. Magnitudes start at 0, so that the
+// deferred form's final guard reads 0 for the nodes a choice skipped.
+std::string hoist(const std::string& text, std::vector<std::string>& decls) {
+  std::istringstream in(text);
+  std::string line, out;
+  while (std::getline(in, line)) {
+    for (const char* type : {"vec2", "float"}) {
+      const std::string lead = std::string("  ") + type + " ";
+      if (line.rfind(lead, 0) != 0) continue;
+      const size_t name_end = line.find_first_of(" ;", lead.size());
+      if (name_end == std::string::npos) break;
+      const std::string name = line.substr(lead.size(), name_end - lead.size());
+      decls.push_back(std::string(type) + " " + name + (std::string(type) == "float" ? " = 0.0" : ""));
+      line = line[name_end] == ';' ? "" : "  " + name + line.substr(name_end);
+      break;
+    }
+    if (!line.empty()) out += line + "\n";
+  }
+  return out;
+}
+
+struct Layout {
+  std::string body;  // declarations, head, blocks, tail
+  int ops = 0;
+};
+
+// The guarded blocks of one capture: each node goes to the innermost region
+// that holds all its uses (region 0 the whole evaluation, 1 + 2k + s side s
+// of choice k): the lowest common ancestor of its users' regions, a side's
+// operand counting in that side, so a node shared across sides stays
+// outside both.
+Layout lay_out(const Expr& e, Capture& cap) {
+  const int K = static_cast<int>(cap.choices.size());
+  const ParamSlots slots = param_slots(e);
+  const size_t N = e.nodes.size();
+  std::vector<bool> live(N, false);  // as the walk has it (a parameter slot is a leaf)
+  live[e.root] = true;
+  for (size_t i = N; i-- > 0;)
+    if (live[i] && slots.slot_of_node[i] < 0) {
+      if (e.nodes[i].a >= 0) live[e.nodes[i].a] = true;
+      if (e.nodes[i].b >= 0) live[e.nodes[i].b] = true;
+    }
+  std::vector<int> parent(1 + 2 * K, -1), depth(1 + 2 * K, 0), ctx(N, -1);
+  auto lca = [&](int p, int q) {
+    if (p < 0) return q;
+    while (depth[p] > depth[q]) p = parent[p];
+    while (depth[q] > depth[p]) q = parent[q];
+    while (p != q) p = parent[p], q = parent[q];
+    return p;
+  };
+  ctx[e.root] = 0;
+  for (size_t i = N; i-- > 0;) {
+    if (!live[i] || slots.slot_of_node[i] >= 0 || ctx[i] < 0) continue;
+    const Node& n = e.nodes[i];
+    const int k = cap.choice_of[i];
+    if (k >= 0)
+      for (int side = 0; side < 2; ++side) {
+        parent[1 + 2 * k + side] = ctx[i];
+        depth[1 + 2 * k + side] = depth[ctx[i]] + 1;
+      }
+    for (int side = 0; side < 2; ++side) {
+      const int arg = side == 0 ? n.a : n.b;
+      if (arg < 0) continue;
+      int use = ctx[i];
+      if (k >= 0 && n.a != n.b && depth[ctx[i]] < kMaxGuardDepth) use = 1 + 2 * k + side;
+      ctx[arg] = lca(ctx[arg], use);
+    }
+  }
+  // Each region's nodes in index order (arguments first), and its op
+  // count: a node that emits code, or a choice's select.
+  std::vector<std::vector<int>> members(1 + 2 * K);
+  std::vector<int> ops(1 + 2 * K, 0);
+  std::vector<std::string> decls;
+  Layout out;
+  for (size_t i = 0; i < N; ++i) {
+    if (!live[i] || ctx[i] < 0) continue;
+    cap.text[i] = hoist(cap.text[i], decls);
+    if (cap.text[i].empty() && cap.choice_of[i] < 0) continue;
+    members[ctx[i]].push_back(static_cast<int>(i));
+    ops[ctx[i]]++;
+    out.ops++;
+  }
+  std::ostringstream os;
+  for (const std::string& d : decls) os << "  " << d << ";\n";
+  os << cap.head;
+  auto choice_line = [&](int k) {
+    const auto& c = cap.choices[k];
+    const std::string word = "bc_ch" + std::to_string(k / 16), shift = std::to_string(2 * (k % 16)) + "u";
+    const char* op = c.op == Op::Min ? "min" : "max";
+    os << "  " << c.var << " = bc_pick_" << op << "((" << word << " >> " << shift << ") & 3u, " << c.a << ", " << c.b
+       << ");\n";
+    if (!c.mag.empty()) os << "  " << c.mag << " = u_mag(" << c.var << ");\n";
+    os << "  if (record && ((" << word << " >> " << shift << ") & 3u) == 3u) " << word << " &= ~((3u ^ bc_keep_" << op
+       << "(" << c.a << ", " << c.b << ")) << " << shift << ");\n";
+  };
+  // Recursion as deep as the blocks nest, at most kMaxGuardDepth. Every
+  // line keeps two spaces' indent, so that split_blocks bounds the blocks
+  // inside the guarded ones too.
+  std::function<void(int)> emit_region = [&](int r) {
+    for (int i : members[r]) {
+      const int k = cap.choice_of[i];
+      if (k < 0) {
+        os << cap.text[i];
+        continue;
+      }
+      for (int side = 0; side < 2; ++side) {
+        const int rr = 1 + 2 * k + side;
+        if (members[rr].empty()) continue;
+        os << "  if ((bc_ch" << k / 16 << " & " << ((1u + side) << (2 * (k % 16))) << "u) != 0u) {\n  bc_ops += "
+           << ops[rr] << "u;\n";
+        emit_region(rr);
+        os << "  }\n";
+      }
+      choice_line(k);
+    }
+  };
+  os << "  bc_ops += " << ops[0] << "u;\n";
+  emit_region(0);
+  os << cap.tail;
+  out.body = os.str();
+  return out;
+}
+}  // namespace
+
+PrunedEvaluator generate_pruned_interval_evaluator(const Expr& e) {
+  PrunedEvaluator out;
+  // The per-op form (the reference of BC_WIDEN_EXACT, and the only one
+  // where deferred rounding does not apply), then the deferred form.
+  Capture per_op(e.nodes.size());
+  std::ostringstream cap_os;
+  Emitter em(cap_os);
+  em.cap = &per_op;
+  std::vector<G> v(e.nodes.size());
+  walk_chain_rule<Emitter, Q, G>(e, false, em, v);
+  em.flush();
+  per_op.tail = "  return bc_empty ? IV_EMPTY : " + em.glsl(v[e.root].v) + ";\n";
+  per_op.defs = em.defs;
+  const int K = static_cast<int>(per_op.choices.size());
+  out.choices = K;
+  out.words = (K + 15) / 16;
+  if (K == 0) return out;
+  Capture deferred(e.nodes.size());
+  const bool has_deferred = deferred_pruned_body(e, deferred);
+  if (has_deferred && static_cast<int>(deferred.choices.size()) != K)
+    throw Error(ErrorKind::Internal, "the pruned evaluator's two forms disagree on the choices");
+  const Layout plain = lay_out(e, per_op);
+  const Layout fast = has_deferred ? lay_out(e, deferred) : Layout{};
+  out.ops = has_deferred ? fast.ops : plain.ops;  // the form that runs (but with BC_WIDEN_EXACT)
+
+  std::ostringstream os;
+  bool has_min = false, has_max = false;
+  for (const auto& c : per_op.choices) (c.op == Op::Min ? has_min : has_max) = true;
+  os << choice_helpers(has_min, has_max);
+  // The choices, 2 bits each, 16 to a word: a global each, as the parameter
+  // slots, so that the lanes keep them in registers.
+  for (int w = 0; w < out.words; ++w) os << "uint bc_ch" << w << ";\n";
+  os << "uint bc_ops;  // ops evaluated, for the statistics\n";
+  os << "void bc_choices_all() {\n";
+  for (int w = 0; w < out.words; ++w) os << "  bc_ch" << w << " = 0xffffffffu;\n";
+  os << "}\n";
+  // A copy to return to (the casts: a beam's choices, before each segment narrows them).
+  for (int w = 0; w < out.words; ++w) os << "uint bc_sv" << w << ";\n";
+  os << "void bc_choices_save() {\n";
+  for (int w = 0; w < out.words; ++w) os << "  bc_sv" << w << " = bc_ch" << w << ";\n";
+  os << "}\nvoid bc_choices_restore() {\n";
+  for (int w = 0; w < out.words; ++w) os << "  bc_ch" << w << " = bc_sv" << w << ";\n";
+  os << "}\n";
+  // Every decided choice turned to its other side: a wrong choice on
+  // purpose, for the tests that must see one (eval.comp, BC_PRUNE_FLIP).
+  os << "void bc_choices_flip() {\n";
+  for (int w = 0; w < out.words; ++w)
+    os << "  bc_ch" << w << " ^= ((bc_ch" << w << " ^ (bc_ch" << w << " >> 1u)) & 0x55555555u) * 3u;\n";
+  os << "}\n";
+  os << "vec2 bc_f_interval_pruned(vec2 X, vec2 Y, vec2 Z, bool record) {\n  bc_empty = false;\n";
+  if (has_deferred) os << "#if !BC_WIDEN_EXACT\n" << fast.body << "#else\n";
+  os << plain.body;
+  if (has_deferred) os << "#endif\n";
+  os << "}\n";
+  out.text = "// Pruned, generated from: " + e.formula + "\n" + per_op.defs + deferred.defs + os.str();
+  return out;
 }
 
 }  // namespace beamcast::codegen

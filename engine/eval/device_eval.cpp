@@ -27,6 +27,7 @@ DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluato
                      : which == Evaluator::Gradient           ? "2"
                      : which == Evaluator::Point              ? "1"
                      : which == Evaluator::PointBound         ? "6"
+                     : which == Evaluator::IntervalPruned     ? "9"
                                                               : "0";
   o.defines.emplace_back("BC_EVAL_MODE", mode);
   o.defines.emplace_back("BC_AF_DIM", segments ? "1" : "3");
@@ -34,6 +35,7 @@ DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluato
       which == Evaluator::IntervalGradient
           ? std::vector<Evaluator>{Evaluator::Interval, Evaluator::IntervalGradient, Evaluator::PointBound}
       : which == Evaluator::PointBound ? std::vector<Evaluator>{Evaluator::Interval, Evaluator::PointBound}
+      : which == Evaluator::IntervalPruned ? std::vector<Evaluator>{Evaluator::Interval, Evaluator::IntervalPruned}
                                        : std::vector<Evaluator>{which};
   std::vector<VkDescriptorType> bindings(gpu::kEvalBindings, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
   bindings[gpu::kEvalBindParams] = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
@@ -49,7 +51,7 @@ DeviceEvaluator::DeviceEvaluator(const vk::Context& ctx, const Expr& e, Evaluato
 DeviceEvaluator::~DeviceEvaluator() = default;
 
 void DeviceEvaluator::run(const std::vector<glm::vec4>& in, uint32_t count, std::vector<glm::vec4>& out) {
-  const uint32_t per = with_gradients_ ? 2 : 1;  // output vec4s per input
+  const uint32_t per = with_gradients_ || which_ == Evaluator::IntervalPruned ? 2 : 1;  // output vec4s per input
   out.assign(per * count, glm::vec4(0.0f));
   if (count == 0) return;
   VkDeviceSize in_bytes = in.size() * sizeof(glm::vec4), out_bytes = per * count * sizeof(glm::vec4);
@@ -127,6 +129,27 @@ std::vector<glm::vec2> DeviceEvaluator::intervals(const std::vector<Box>& boxes)
   std::vector<glm::vec4> out;
   run(box_inputs(boxes), static_cast<uint32_t>(boxes.size()), out);
   return ranges_of(out);
+}
+
+std::vector<DeviceEvaluator::Pruned> DeviceEvaluator::pruned_intervals(const std::vector<Box>& regions,
+                                                                        const std::vector<Box>& boxes) {
+  if (which_ != Evaluator::IntervalPruned || regions.size() != boxes.size())
+    throw Error(ErrorKind::Internal, "not a pruned evaluator, or not a region per box");
+  std::vector<glm::vec4> in, out;
+  in.reserve(4 * boxes.size());
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    in.emplace_back(regions[i].lo, 0.0f);
+    in.emplace_back(regions[i].hi, 0.0f);
+    in.emplace_back(boxes[i].lo, 0.0f);
+    in.emplace_back(boxes[i].hi, 0.0f);
+  }
+  run(in, static_cast<uint32_t>(boxes.size()), out);
+  std::vector<Pruned> r(boxes.size());
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    const glm::vec4 &a = out[2 * i], &b = out[2 * i + 1];
+    r[i] = {{a.x, a.y}, {a.z, a.w}, b.x, b.y};
+  }
+  return r;
 }
 
 std::vector<float> DeviceEvaluator::points(const std::vector<glm::vec3>& pts) {

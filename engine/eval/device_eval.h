@@ -48,6 +48,16 @@ class DeviceEvaluator {
   // Point mode: F(p); gradient mode: (F, dF/dx, dF/dy, dF/dz).
   std::vector<float> points(const std::vector<glm::vec3>& pts);
   std::vector<glm::vec4> gradients(const std::vector<glm::vec3>& pts);
+  // Pruned mode (Evaluator::IntervalPruned; F must have a min or max): per
+  // pair, the choices recorded over regions[i], then boxes[i]'s pruned and
+  // full natural enclosures and the ops of the pruned evaluation
+  // (eval.comp mode 9; the define BC_PRUNE_FLIP=1 in opts turns every
+  // decided choice to the wrong side).
+  struct Pruned {
+    glm::vec2 pruned, full;
+    float ops, region_ops;
+  };
+  std::vector<Pruned> pruned_intervals(const std::vector<Box>& regions, const std::vector<Box>& boxes);
   // Point-bound mode: F's enclosure at each point, (+inf, -inf) if undefined.
   std::vector<glm::vec2> point_bounds(const std::vector<glm::vec3>& pts);
   double compile_ms() const { return compile_ms_; }

@@ -30,6 +30,7 @@
 #include <functional>
 #include <thread>
 
+#include "codegen/interval_emit.h"
 #include "pass/pass_kernel.h"
 
 namespace beamcast {
@@ -47,6 +48,8 @@ std::vector<VkDescriptorType> beam_bindings() {
 
 void BeamScheduler::set_options(const BeamOptions& bo) {
   validate(bo);
+  if (built_ && bo.pruning != opts_.pruning)
+    throw Error(ErrorKind::Usage, "set_options: pruning is compiled into the casts and needs a new Renderer");
   opts_ = bo;
   if (bo.cast_groups >= 0) {
     cast_groups_ = static_cast<uint32_t>(bo.cast_groups);
@@ -101,11 +104,20 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   const std::vector<CastForm> forms = affine_        ? std::vector<CastForm>{CastForm::Affine}
                                       : mean_value_ ? std::vector<CastForm>{CastForm::Natural, CastForm::MeanValue}
                                                     : std::vector<CastForm>{CastForm::Natural};
+  // Pruning where the natural extension casts (a min/max model past
+  // kMeanValueMaxNodes, or the wide beams of the mean-value form's formulas):
+  // the affine and mean-value casts do not prune yet.
+  const codegen::PrunedEvaluator pruned =
+      bo.pruning && !affine_ ? codegen::generate_pruned_interval_evaluator(e) : codegen::PrunedEvaluator{};
+  prune_ops_ = pruned.choices > 0 ? static_cast<uint32_t>(pruned.ops) : 0;
   for (CastForm form : forms) {
     ShaderOptions cso = so;
     cso.defines.emplace_back("BC_CAST_FORM", std::to_string(static_cast<int>(form)));
     cso.defines.emplace_back("BC_CAST_REFILL", ctx.subgroup_ballot() ? "1" : "0");
+    const bool prune = form == CastForm::Natural && prune_ops_ > 0;
+    cso.defines.emplace_back("BC_CAST_PRUNE", prune ? "1" : "0");
     std::vector<Evaluator> evs = {Evaluator::Interval};
+    if (prune) evs.push_back(Evaluator::IntervalPruned);
     if (form == CastForm::MeanValue) evs.insert(evs.end(), {Evaluator::IntervalGradient, Evaluator::PointBound});
     if (form == CastForm::Affine) evs.push_back(Evaluator::Affine);
     build("beam/cast.comp", evs, beam_bindings(), "cast", cso, sizeof(gpu::CastPass), 0,
@@ -156,6 +168,7 @@ BeamScheduler::BeamScheduler(const vk::Context& ctx, const Expr& e, const Shader
   args_ = std::make_unique<vk::Buffer>(ctx, 2 * gpu::kMaxBeamLevels * sizeof(glm::uvec4),
                                        VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT);
   compile_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  built_ = true;
 }
 
 BeamScheduler::~BeamScheduler() = default;
@@ -218,6 +231,22 @@ uint64_t BeamScheduler::probe_resolved(const uint32_t* counters) const {
 std::vector<uint64_t> BeamScheduler::evals_per_level(const uint32_t* counters) const {
   std::vector<uint64_t> out;
   for (uint32_t l = 0; l < frame_.levels; ++l) out.push_back(counters[gpu::kCounterLevelEvals + l]);
+  return out;
+}
+
+std::vector<uint64_t> BeamScheduler::ops_per_level(const uint32_t* counters) const {
+  std::vector<uint64_t> out;
+  if (prune_ops_ == 0) return out;
+  for (uint32_t l = 0; l < frame_.levels; ++l)
+    out.push_back(counters[gpu::kCounterLevelOps + 2 * l] |
+                  static_cast<uint64_t>(counters[gpu::kCounterLevelOps + 2 * l + 1]) << 32);
+  return out;
+}
+
+std::vector<uint64_t> BeamScheduler::prune_evals_per_level(const uint32_t* counters) const {
+  std::vector<uint64_t> out;
+  if (prune_ops_ == 0) return out;
+  for (uint32_t l = 0; l < frame_.levels; ++l) out.push_back(counters[gpu::kCounterPruneEvals + l]);
   return out;
 }
 

@@ -47,6 +47,11 @@ class BeamScheduler {
   // Samples the centre-ray probe settled (no one-sample beam cast).
   uint64_t probe_resolved(const uint32_t* counters) const;
   std::vector<uint64_t> evals_per_level(const uint32_t* counters) const;
+  // Pruning's counts per grid (empty where the casts do not prune): the ops
+  // the casts' evaluations ran, and the beams' region evaluations (which record the choices). full_ops: the ops of one unpruned evaluation (0 without pruning).
+  std::vector<uint64_t> ops_per_level(const uint32_t* counters) const;
+  std::vector<uint64_t> prune_evals_per_level(const uint32_t* counters) const;
+  uint32_t full_ops() const { return prune_ops_; }
   // Per pixel of the last frame recorded with a work map: the interval
   // evaluations spent on it (natural and mean-value; each beam's spread evenly
   // over the pixels it covers, plus shading's) and shading's point evaluations.
@@ -71,7 +76,8 @@ class BeamScheduler {
   double compile_ms() const { return compile_ms_; }
   bool from_cache() const { return from_cache_; }
   const BeamOptions& options() const { return opts_; }
-  // Every knob is a uniform or the host's schedule: no pipeline changes.
+  // Every knob but `pruning` is a uniform or the host's schedule: no
+  // pipeline changes. A new `pruning` throws Usage (it needs a new Renderer).
   void set_options(const BeamOptions& bo);
   // New values of the formula's [params] for later frames: a write to the
   // parameter buffer, no pipeline built (set_param_values, expr/expr.h,
@@ -122,7 +128,11 @@ class BeamScheduler {
   std::unique_ptr<ParamBuffer> param_buffer_;
   bool from_cache_ = true;
   bool affine_ = false;  // the casts and the search use the affine form (a polynomial formula)
-  bool mean_value_ = false;  // else the mean-value form on narrow beams and in the search (not a large model)
+  bool mean_value_ = false;
+  // The natural casts prune (BeamOptions::pruning and a min or max in F):
+  // the ops of one unpruned evaluation, as the pruned evaluator counts them; 0: no pruning.
+  uint32_t prune_ops_ = 0;
+  bool built_ = false;  // else the mean-value form on narrow beams and in the search (not a large model)
   std::map<CastForm, std::unique_ptr<vk::Kernel>> cast_;
   std::unique_ptr<vk::Kernel> args_kernel_;
   std::map<ProbeOutput, std::unique_ptr<vk::Kernel>> probe_;  // built where the device has subgroup ballots

@@ -273,7 +273,12 @@ RenderResult Renderer::render(const Scene& scene) {
     throw Error(ErrorKind::Internal, "beam caster: " + std::to_string(s.overflows) +
                                          " queue entries found no room; the frame is incomplete");
   s.beams_per_level = beam_ ? beam_->beams_per_level(c) : std::vector<uint64_t>{static_cast<uint64_t>(n) * side * side};
-  if (beam_) s.interval_evals_per_level = beam_->evals_per_level(c);
+  if (beam_) {
+    s.interval_evals_per_level = beam_->evals_per_level(c);
+    s.ops_per_level = beam_->ops_per_level(c);
+    s.prune_evals_per_level = beam_->prune_evals_per_level(c);
+    s.full_ops = beam_->full_ops();
+  }
   if (beam_) s.probe_resolved = beam_->probe_resolved(c);
   if (beam_) s.fallback_pixels = c[gpu::kCounterQueue + gpu::kSearchSlot];
   s.device_memory_bytes = pixels_->size() + params_->size() + counters_->size() + (beam_ ? beam_->memory_bytes() : 0);
@@ -315,7 +320,12 @@ std::string to_json(const RenderStats& s) {
   for (size_t i = 0; i < s.beams_per_level.size(); ++i) os << (i ? ", " : "") << s.beams_per_level[i];
   os << "],\n  \"interval_evals_per_level\": [";
   for (size_t i = 0; i < s.interval_evals_per_level.size(); ++i) os << (i ? ", " : "") << s.interval_evals_per_level[i];
-  os << "],\n  \"passes\": [";
+  os << "],\n  \"ops_per_level\": [";
+  for (size_t i = 0; i < s.ops_per_level.size(); ++i) os << (i ? ", " : "") << s.ops_per_level[i];
+  os << "],\n  \"prune_evals_per_level\": [";
+  for (size_t i = 0; i < s.prune_evals_per_level.size(); ++i) os << (i ? ", " : "") << s.prune_evals_per_level[i];
+  os << "],\n  \"full_ops\": " << s.full_ops;
+  os << ",\n  \"passes\": [";
   for (size_t i = 0; i < s.passes.size(); ++i)
     os << (i ? ", " : "") << "{\"name\": " << json_str(s.passes[i].name) << ", \"device_ms\": " << s.passes[i].device_ms
        << "}";

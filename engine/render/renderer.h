@@ -67,6 +67,12 @@ struct RenderStats {
   uint64_t fallback_pixels = 0;  // beam: pixels whose depth needed the interval search on the centre ray
   uint64_t probe_resolved = 0;  // beam: last-grid beams the centre-ray probe settled without a cast
   std::vector<uint64_t> interval_evals_per_level;  // beam: per grid (the rest is shading)
+  // beam, where the casts prune (BeamOptions::pruning; else empty and 0):
+  // per grid the ops its evaluations ran (its beams' region evaluations,
+  // which record their choices, among them) and those region evaluations
+  // (apart from interval_evals_per_level); the ops of one unpruned evaluation.
+  std::vector<uint64_t> ops_per_level, prune_evals_per_level;
+  uint64_t full_ops = 0;
   uint64_t device_memory_bytes = 0;
 };
 std::string to_json(const RenderStats& s);

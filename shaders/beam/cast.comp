@@ -65,6 +65,21 @@ layout(push_constant) uniform P { CastPass pc; };
 // (an atomic at the budget check, a branch no lane takes, would still cost
 // at every node).
 uint g_interval_evals = 0u, g_mean_value_evals = 0u, g_undecided = 0u;
+#if BC_CAST_PRUNE
+// Pruning (natural form; BC_CAST_PRUNE where F has a min or max), on two
+// levels: each beam first evaluates F once over its whole search region,
+// from its start depth to the far side of the scene box, with g_record set,
+// which records in the choices (bc_ch*, the generated bc_f_interval_pruned)
+// the sides of each min/max that win nowhere in that region (a region
+// whose enclosure excludes 0 ends the beam); then the root of each
+// segment's tree (the whole segment) records from those choices what wins
+// nowhere in the segment. Every piece of a tree lies in its segment, every
+// segment in the region, so there the pruned enclosure is the full one
+// (docs/soundness.md, "Pruning"). g_prune_evals: the regions' evaluations,
+// counted apart from the search's interval evaluations.
+bool g_record = false;
+uint g_prune_evals = 0u;
+#endif
 // The loop allowance (kLoopAllowance, shaders/common/types.h): the loop
 // iterations counted so far (the subgroup's, with refills: see main), and
 // the count at which every search still going is left undecided. After it,
@@ -317,6 +332,8 @@ bool piece_may_hold_surface(vec2 W, BeamRays br, BeamCentre c) {
   // wholly outside its domain), so on the clipped box too.
   if (bc_empty || iv_is_empty(g.v) || !iv_has_zero(g.v)) return false;
   vec2 range = mean_value_in_beam(W, br, c, g, X0, Y0, Z0);
+#elif BC_CAST_PRUNE
+  vec2 range = bc_f_interval_pruned(X, Y, Z, g_record);
 #else
   vec2 range = bc_f_interval(X, Y, Z);
 #endif
@@ -342,6 +359,7 @@ struct Beam {
   float prec;  // this grid's precision-limit factor (fine on one-sample beams, coarse above)
   uint index, n, iter, evals0;  // index in this grid; evals0: the invocation's evaluation count when it started
   vec2 piece;
+  bool record;  // pruning: its region's evaluation is still to come
 };
 
 // Sets up beam i of this grid and its search from its start depth.
@@ -384,6 +402,11 @@ Beam start_beam(uint i) {
   b.iter = 0u;
   b.evals0 = g_interval_evals + g_mean_value_evals;
   b.piece = vec2(-1.0);
+  b.record = false;
+#if BC_CAST_PRUNE
+  bc_choices_all();
+  b.record = true;
+#endif
   return b;
 }
 
@@ -401,7 +424,26 @@ bool search_step(inout Beam b) {
     b.piece = vec2(wa, b.w1);
     return true;
   }
+#if BC_CAST_PRUNE
+  // The region's evaluation, through the one call site of the search's
+  // (each call inlines the whole evaluator); then a segment's root narrows
+  // the region's choices for its tree.
+  g_record = b.record || b.n == 1u;
+  if (g_record && !b.record) bc_choices_restore();
+  uint evals = g_interval_evals;
+  bool hold = piece_may_hold_surface(b.record ? vec2(dn(b.lo), up(b.w1)) : vec2(dn(wa), up(wb)), b.br, b.centre);
+  if (b.record) {
+    b.record = false;
+    bc_choices_save();
+    g_prune_evals += g_interval_evals - evals;  // counted apart from the search's
+    g_interval_evals = evals;
+    b.iter--;
+    return !hold;
+  }
+  if (hold) {
+#else
   if (piece_may_hold_surface(vec2(dn(wa), up(wb)), b.br, b.centre)) {
+#endif
     float width = fp.ortho != 0u ? b.slope : b.slope * max(wa, 0.0);
     if (w <= b.prec * width || level >= kMaxSearchLevel) {
       b.piece = vec2(wa, wb);
@@ -477,6 +519,9 @@ void finish_beam(Beam b) {
 // not either (nor on whether the subgroup's lanes run together).
 void main() {
   load_camera();
+#if BC_CAST_PRUNE
+  bc_ops = 0u;
+#endif
   g_lat0 = (fp.half_height * fp.aspect) * g_right;
   g_lat1 = fp.half_height * g_up;
   uint count = pc.first_grid == 1u ? pc.tile_count : min(counters[pc.count_slot], pc.in_capacity);
@@ -542,5 +587,13 @@ void main() {
     atomicAdd(counters[kCounterLevelEvals + pc.level], g_interval_evals);
   }
   if (g_mean_value_evals > 0u) atomicAdd(counters[kCounterMeanValueEvals], g_mean_value_evals);
+#if BC_CAST_PRUNE
+  // The ops this grid evaluated, in two words (a frame's can pass 2^32).
+  if (bc_ops > 0u) {
+    uint old = atomicAdd(counters[kCounterLevelOps + 2u * pc.level], bc_ops);
+    if (old + bc_ops < old) atomicAdd(counters[kCounterLevelOps + 2u * pc.level + 1u], 1u);
+  }
+  if (g_prune_evals > 0u) atomicAdd(counters[kCounterPruneEvals + pc.level], g_prune_evals);
+#endif
   if (g_undecided > 0u) atomicAdd(counters[kCounterUndecided], g_undecided);
 }

@@ -86,7 +86,12 @@ BC_CONST kHitsSlot = kMaxBeamLevels - 3;
 BC_CONST kCounterLevelEvals = kCounterQueue + kMaxBeamLevels;  // + level: interval evaluations of that grid
 // + level: beams of a probed grid that the probe could not settle (then cast)
 BC_CONST kCounterProbeCast = kCounterLevelEvals + kMaxBeamLevels;
-BC_CONST kCounterCount = kCounterProbeCast + kMaxBeamLevels;
+// Pruning (shaders/beam/cast.comp, BC_CAST_PRUNE): + 2 level, + 2 level + 1:
+// the ops that grid's evaluations ran, low and high word; + level: its
+// beams' region evaluations (those that record the choices).
+BC_CONST kCounterLevelOps = kCounterProbeCast + kMaxBeamLevels;
+BC_CONST kCounterPruneEvals = kCounterLevelOps + 2u * kMaxBeamLevels;
+BC_CONST kCounterCount = kCounterPruneEvals + kMaxBeamLevels;
 // The casts' enclosures of F over a piece (shaders/beam/cast.comp's
 // BC_CAST_FORM; the host's CastForm): macros, so the GLSL preprocessor
 // picks the code by them.

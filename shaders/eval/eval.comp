@@ -11,7 +11,15 @@
 // 6: the point bound (in: one vec4 point; out: vec2 (lo, hi));
 // 7: the affine form over a box (BC_AF_DIM 3, a symbol per axis), as mode 0;
 // 8: the affine form along a ray segment (BC_AF_DIM 1; in: (o.xyz, t0),
-// (d.xyz, t1); out: vec2 (lo, hi)), as shading's search forms it.
+// (d.xyz, t1); out: vec2 (lo, hi)), as shading's search forms it;
+// 9: pruning (Evaluator::IntervalPruned; in: a region's lo, hi and a box's
+// lo, hi, four vec4): the choices recorded over the region (with
+// BC_PRUNE_FLIP every decided one then turned to the wrong side), then out:
+// (pruned lo, hi, full lo, hi) over the box, and (ops the pruned evaluation
+// ran, ops the region's ran, 0, 0).
+#ifndef BC_PRUNE_FLIP
+#define BC_PRUNE_FLIP 0
+#endif
 layout(local_size_x = kLocalSize1D) in;
 layout(std140, set = 0, binding = kEvalBindParams) uniform U { EvalParams ep; };
 layout(std430, set = 0, binding = kEvalBindInputs) readonly buffer In { vec4 inputs[]; };
@@ -50,6 +58,19 @@ void main() {
 #elif BC_EVAL_MODE == 8
   vec4 o = inputs[2 * i], d = inputs[2 * i + 1];
   outputs[i] = vec4(af_segment_range(o.xyz, d.xyz, vec2(o.w, d.w)), 0.0, 0.0);
+#elif BC_EVAL_MODE == 9
+  vec4 rlo = inputs[4 * i], rhi = inputs[4 * i + 1], lo = inputs[4 * i + 2], hi = inputs[4 * i + 3];
+  bc_choices_all();
+  bc_ops = 0u;
+  bc_f_interval_pruned(vec2(rlo.x, rhi.x), vec2(rlo.y, rhi.y), vec2(rlo.z, rhi.z), true);
+#if BC_PRUNE_FLIP
+  bc_choices_flip();
+#endif
+  uint ops0 = bc_ops;
+  vec2 p = bc_f_interval_pruned(vec2(lo.x, hi.x), vec2(lo.y, hi.y), vec2(lo.z, hi.z), false);
+  vec2 f = bc_f_interval(vec2(lo.x, hi.x), vec2(lo.y, hi.y), vec2(lo.z, hi.z));
+  outputs[2 * i] = vec4(p, f);
+  outputs[2 * i + 1] = vec4(float(bc_ops - ops0), float(ops0), 0.0, 0.0);
 #else
   vec4 lo = inputs[2 * i], hi = inputs[2 * i + 1];
   vec2 acc = IV_EMPTY;
