@@ -234,7 +234,8 @@ TEST(Codegen, PassesReachNoLoopOutsideTheirOwn) {
   };
   std::vector<Build> builds = {{&general, "ray/ray.comp", {E, P, G}},    {&general, "beam/cast.comp", {E}},
                                {&general, "beam/cast.comp", {E, IG, PB}}, {&polynomial, "beam/cast.comp", {E, A}},
-                               {&general, "beam/cast.comp", {E, A}},     {&general, "beam/probe.comp", {P, G}}};
+                               {&general, "beam/cast.comp", {E, A}},     {&general, "beam/probe.comp", {P, G}},
+                               {&general, "beam/cast.comp", {E, Evaluator::IntervalPruned}}};
   for (const char* shade : {"beam/shade_pixels.comp", "beam/shade_hits.comp", "beam/shade_march.comp",
                             "beam/shade_search.comp", "beam/shade_search_refill.comp"}) {
     builds.push_back({&general, shade, {E, P, G}});

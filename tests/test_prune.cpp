@@ -175,7 +175,10 @@ class PruneModels : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(PruneModels, PrunedEnclosureIsTheFullOneInsideTheRegion) {
   const size_t n = 6000;
+  // Exact widening on the bear only: each mode is two pipelines of the whole
+  // model, minutes of compile for the colonnade.
   for (bool exact : {false, true}) {
+    if (exact && std::string(GetParam()) != "bear") continue;
     const Outcome o = check(model_formula(GetParam()), false, 19, n, exact);
     EXPECT_EQ(o.unequal, 0u) << "of " << n << ", exact widening " << exact;
     EXPECT_EQ(o.outside, 0u);

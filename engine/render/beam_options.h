@@ -1,6 +1,7 @@
 // The beam caster's knobs (`--method beam`): the rows of scene/knobs.def
-// owned by Beam, each a field with the table's default. Every one is a
-// uniform or the host's schedule, so changing one needs no new pipeline.
+// owned by Beam, each a field with the table's default. Every one but
+// `pruning` (compiled into the casts) is a uniform or the host's schedule,
+// so changing one needs no new pipeline.
 #pragma once
 #include <cstdint>
 

@@ -440,10 +440,10 @@ bool search_step(inout Beam b) {
     b.iter--;
     return !hold;
   }
-  if (hold) {
 #else
-  if (piece_may_hold_surface(vec2(dn(wa), up(wb)), b.br, b.centre)) {
+  bool hold = piece_may_hold_surface(vec2(dn(wa), up(wb)), b.br, b.centre);
 #endif
+  if (hold) {
     float width = fp.ortho != 0u ? b.slope : b.slope * max(wa, 0.0);
     if (w <= b.prec * width || level >= kMaxSearchLevel) {
       b.piece = vec2(wa, wb);

@@ -62,12 +62,21 @@ void main() {
   vec4 rlo = inputs[4 * i], rhi = inputs[4 * i + 1], lo = inputs[4 * i + 2], hi = inputs[4 * i + 3];
   bc_choices_all();
   bc_ops = 0u;
-  bc_f_interval_pruned(vec2(rlo.x, rhi.x), vec2(rlo.y, rhi.y), vec2(rlo.z, rhi.z), true);
+  uint ops0 = 0u;
+  vec2 p;
+  // The region's evaluation, then the box's, through one call site (each
+  // inlines the whole evaluator): 2 + pad0 passes (pad0 = 0), a count the
+  // compiler cannot unroll.
+  for (uint k = 0u; k < 2u + ep.pad0; ++k) {
+    vec4 a = k == 0u ? rlo : lo, b = k == 0u ? rhi : hi;
+    p = bc_f_interval_pruned(vec2(a.x, b.x), vec2(a.y, b.y), vec2(a.z, b.z), k == 0u);
+    if (k == 0u) {
 #if BC_PRUNE_FLIP
-  bc_choices_flip();
+      bc_choices_flip();
 #endif
-  uint ops0 = bc_ops;
-  vec2 p = bc_f_interval_pruned(vec2(lo.x, hi.x), vec2(lo.y, hi.y), vec2(lo.z, hi.z), false);
+      ops0 = bc_ops;
+    }
+  }
   vec2 f = bc_f_interval(vec2(lo.x, hi.x), vec2(lo.y, hi.y), vec2(lo.z, hi.z));
   outputs[2 * i] = vec4(p, f);
   outputs[2 * i + 1] = vec4(float(bc_ops - ops0), float(ops0), 0.0, 0.0);
