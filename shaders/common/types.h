@@ -94,7 +94,12 @@ BC_CONST kCounterProbeCast = kCounterLevelEvals + kMaxBeamLevels;
 // Hits whose normal was not trusted (surface_normal): shaded without the
 // highlight, or with the fallback where the gradient vanished.
 BC_CONST kCounterWeakNormal = kCounterProbeCast + kMaxBeamLevels;
-BC_CONST kCounterCount = kCounterWeakNormal + 1;
+// Pruning (shaders/beam/cast.comp, BC_CAST_PRUNE): + 2 level, + 2 level + 1:
+// the ops that grid's evaluations ran, low and high word; + level: its
+// beams' region evaluations (those that record the choices).
+BC_CONST kCounterLevelOps = kCounterWeakNormal + 1;
+BC_CONST kCounterPruneEvals = kCounterLevelOps + 2u * kMaxBeamLevels;
+BC_CONST kCounterCount = kCounterPruneEvals + kMaxBeamLevels;
 // The casts' enclosures of F over a piece (shaders/beam/cast.comp's
 // BC_CAST_FORM; the host's CastForm): macros, so the GLSL preprocessor
 // picks the code by them.
