@@ -11,7 +11,7 @@
 //     and pruning runs fewer ops on most small regions; every decided
 //     choice turned to the wrong side (BC_PRUNE_FLIP) must break equality,
 //     so the check can fail;
-//   - renders of the models at 128^2, 1 and 4 beams per pixel, with pruning:
+//   - renders of the models at 128^2 (the colonnade at 64^2), 1 and 4 beams per pixel, with pruning:
 //     no pixel missed against the CPU reference, and the same frame as
 //     without pruning.
 #include <gtest/gtest.h>
@@ -206,14 +206,17 @@ TEST(PruneRandom, PrunedEnclosureIsTheFullOneOnRandomCsg) {
   test::expect_no_validation();
 }
 
-// The models at 128^2 with pruning: no missed pixel against the CPU
+// The models with pruning: no missed pixel against the CPU
 // reference, and the frame pruning off renders (the enclosures are equal).
 class PruneRender : public ::testing::TestWithParam<std::tuple<const char*, uint32_t>> {};
 
 TEST_P(PruneRender, NoMissedPixelAndTheUnprunedFrame) {
   const auto [name, bpp] = GetParam();
   Scene s = load_scene(std::string(BC_SOURCE_DIR) + "/scenes/models/" + name + ".toml");
-  s.image.width = s.image.height = 128;
+  // The colonnade at 64^2: its reference and its two compiles at 128^2 take
+  // minutes each, more than the rest of the suite's cases together (the
+  // 128^2 check is a manual one, CHANGELOG issue 19).
+  s.image.width = s.image.height = std::string(name) == "colonnade" ? 64 : 128;
   s.image.beams_per_pixel = bpp;
   RenderOptions on = render_options(s), off = on;
   on.beam.pruning = true;
