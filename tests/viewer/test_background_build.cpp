@@ -80,17 +80,24 @@ size_t covered(const Frame& f) {
   return n;
 }
 
+const std::string kSurfaceA = "x^2 + y^2 + z^2 - 1", kSurfaceB = "x^2 + y^2 + z^2 - 0.25";
+
+// Surface A compiled and shown (job 1), then B posted (job 2) with its
+// compile held by the gate: B's first CPU preview, if it came.
+std::optional<RenderOutput> a_shown_b_building(GatedFactory& gate, RenderWorker& worker) {
+  gate.set(true);
+  worker.post(job_for(1, kSurfaceA));
+  if (!wait_for(worker, kSurfaceA, false)) return std::nullopt;
+  gate.set(false);  // B's compile now waits for the test
+  worker.post(job_for(2, kSurfaceB));
+  return wait_for(worker, kSurfaceB, true);
+}
+
 TEST(BackgroundBuild, APreviewOfTheNewSurfaceComesBeforeItsCompileAndTheCompiledFrameReplacesIt) {
   GatedFactory gate;
   RenderWorker worker(test::device(), [] {}, 0, gate.factory());
-  const std::string a = "x^2 + y^2 + z^2 - 1", b = "x^2 + y^2 + z^2 - 0.25";
-  gate.set(true);
-  worker.post(job_for(1, a));
-  ASSERT_TRUE(wait_for(worker, a, false).has_value());
-
-  gate.set(false);  // b's compile now waits for the test
-  worker.post(job_for(2, b));
-  std::optional<RenderOutput> pre = wait_for(worker, b, true);
+  const std::string &a = kSurfaceA, &b = kSurfaceB;
+  std::optional<RenderOutput> pre = a_shown_b_building(gate, worker);
   ASSERT_TRUE(pre.has_value());
   EXPECT_EQ(pre->generation, 2u);
   EXPECT_TRUE(worker.status().building);
@@ -150,13 +157,8 @@ TEST(BackgroundBuild, AnEditDuringABuildSupersedesTheOneWaiting) {
 TEST(BackgroundBuild, ATypoDuringABuildKeepsTheBuildingSurface) {
   GatedFactory gate;
   RenderWorker worker(test::device(), [] {}, 0, gate.factory());
-  const std::string a = "x^2 + y^2 + z^2 - 1", b = "x^2 + y^2 + z^2 - 0.25";
-  gate.set(true);
-  worker.post(job_for(1, a));
-  ASSERT_TRUE(wait_for(worker, a, false).has_value());
-  gate.set(false);
-  worker.post(job_for(2, b));
-  ASSERT_TRUE(wait_for(worker, b, true).has_value());
+  const std::string& b = kSurfaceB;
+  ASSERT_TRUE(a_shown_b_building(gate, worker).has_value());
   worker.post(job_for(3, "x^2 + y^2 + z^2 - 0.25 +"));
   std::optional<RenderOutput> pre = wait_for(worker, b, true, 3);
   ASSERT_TRUE(pre.has_value());
