@@ -67,14 +67,9 @@ void main() {
       // without a second evaluation: a root to float resolution has no
       // Newton step to take).
       float len = length(g.yzw);
-      vec3 nrm;
       bool matte = !gradient_trusted(g, len, pixel_footprint(t));
       if (matte) g_weak++;
-      if (len > 0.0 && !isinf(len) && !isnan(len)) nrm = g.yzw / len;
-      else {
-        g_singular++;
-        nrm = -normalize(d);
-      }
+      vec3 nrm = unit_or_fallback(g.yzw, len, d);
       rgb += shade(nrm, d, matte);
       hits += 1.0;
       float z = length(p - g_eye);

@@ -96,13 +96,24 @@ float pixel_footprint(float t) {
   return (fp.ortho == 0u ? t : 1.0) * 2.0 * fp.half_height / float(fp.size.y);
 }
 
+// Whether a gradient of length len has a direction: positive and finite.
+bool has_direction(float len) { return len > 0.0 && !isinf(len) && !isnan(len); }
+
 // Whether a gradient (value g.x, gradient g.yzw of length len) is trusted at
 // the pixel's scale h: the first-order model of F puts its zero within h
 // (|F| <= |grad F| h). Not at a point off the surface (a fattened pixel's
 // piece middle, a feature thinner than the beam), nor where the gradient
 // vanishes against F's own rounding (near a singular point).
 bool gradient_trusted(vec4 g, float len, float h) {
-  return len > 0.0 && !isinf(len) && !isnan(len) && abs(g.x) <= len * h;
+  return has_direction(len) && abs(g.x) <= len * h;
+}
+
+// The unit normal of a gradient `grad` of length len, or, where it vanishes
+// or is not finite, a fallback facing the eye (counted in g_singular).
+vec3 unit_or_fallback(vec3 grad, float len, vec3 d) {
+  if (has_direction(len)) return grad / len;
+  g_singular++;
+  return -normalize(d);
 }
 
 // The unit normal at o + t d: the normalised gradient where it is trusted
@@ -128,16 +139,12 @@ vec3 surface_normal(vec3 o, vec3 d, float t, bool root, out bool matte) {
     len = length(g.yzw);
     trusted = (root || i > 0) && gradient_trusted(g, len, h);
     if (i == 0 && !trusted) g_weak++;
-    if (trusted || !(len > 0.0 && !isinf(len) && !isnan(len))) break;
+    if (trusted || !has_direction(len)) break;
     q -= clamp(g.x / len, -h, h) * (g.yzw / len);
   }
   matte = !trusted;
-  if (!(len > 0.0 && !isinf(len) && !isnan(len))) {
-    g_singular++;
-    return -normalize(d);
-  }
-  vec3 n = g.yzw / len;
-  if (root) return n;
+  vec3 n = unit_or_fallback(g.yzw, len, d);
+  if (root || !has_direction(len)) return n;
   // The ray misses the surface, passing it within the pixel: where the
   // surface is nearest the ray its normal is perpendicular to the ray, so
   // the silhouette's normal is the gradient's part across the ray, tilted
